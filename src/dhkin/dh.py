@@ -1,0 +1,375 @@
+"""D-H robots: a chain of :class:`~dhkin.links.Link` rows with a base, a tool and joint limits.
+
+The parameters are defined in :mod:`dhkin.links`; the FK recursion lives in :mod:`dhkin.fk`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
+import torch
+
+from ._checks import as_float_tensor, check_last_dims
+from .errors import InputShapeError, InputValueError, RobotTableError
+from .fk import Chain
+from .links import Link, Param, Prismatic, Revolute
+
+if TYPE_CHECKING:
+    import pytorch_kinematics
+
+__all__ = ["Convention", "DHRobot"]
+
+Convention = Literal["standard", "modified"]
+_PARAMS = ("theta", "d", "a", "alpha", "offset")
+
+
+def _as_transform(T: object, name: str) -> torch.Tensor | None:
+    if T is None:
+        return None
+    t = as_float_tensor(T, name)
+    if not isinstance(T, torch.Tensor):
+        t = t.to(torch.float64)
+    check_last_dims(t, name, (4, 4), "homogeneous transform")
+    bottom = t[..., 3, :].detach()
+    expect = torch.tensor([0.0, 0.0, 0.0, 1.0], dtype=t.dtype, device=t.device)
+    if not bool(torch.allclose(bottom, expect.expand_as(bottom), atol=1e-9)):
+        raise RobotTableError(
+            f"{name}: expected a homogeneous transform with last row [0, 0, 0, 1]"
+        )
+    return t
+
+
+@dataclass(frozen=True, eq=False)
+class DHRobot:
+    """A serial robot described by a D-H table.
+
+    Args:
+        links: The table's rows, base to tool (at least one).
+        convention: ``"standard"`` (``A_i = Rz Tz Tx Rx``) or ``"modified"`` (Craig).
+        base: Optional base transform, (4, 4) or batched (..., 4, 4).
+        tool: Optional tool transform, (4, 4) or batched (..., 4, 4).
+        name: Robot name.
+        configs: Named joint configurations, name -> n joint values (rad or m).
+
+    Example:
+        >>> import dhkin, torch
+        >>> arm = dhkin.DHRobot([dhkin.Revolute(a=0.5), dhkin.Revolute(a=0.5)], name="2r")
+        >>> arm.fk(torch.zeros(2))[:3, 3]
+        tensor([1., 0., 0.])
+    """
+
+    links: Sequence[Link]
+    convention: Convention = "standard"
+    base: torch.Tensor | None = None
+    tool: torch.Tensor | None = None
+    name: str = "robot"
+    configs: Mapping[str, Sequence[float]] = field(default_factory=dict)
+    _chain: Chain = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        links = tuple(self.links)
+        if len(links) == 0:
+            raise RobotTableError("links: expected at least one link, got an empty table")
+        for i, link in enumerate(links):
+            if not isinstance(link, Link):
+                raise RobotTableError(
+                    f"links[{i}]: expected dhkin.Revolute or dhkin.Prismatic, "
+                    f"got {type(link).__name__}"
+                )
+        if self.convention not in ("standard", "modified"):
+            raise RobotTableError(
+                f"convention: expected 'standard' or 'modified', got {self.convention!r}"
+            )
+        object.__setattr__(self, "links", links)
+        object.__setattr__(self, "base", _as_transform(self.base, "base"))
+        object.__setattr__(self, "tool", _as_transform(self.tool, "tool"))
+        configs: dict[str, tuple[float, ...]] = {}
+        for key, values in dict(self.configs).items():
+            vals = tuple(float(v) for v in values)
+            if len(vals) != len(links):
+                raise RobotTableError(
+                    f"configs[{key!r}]: expected {len(links)} joint values, got {len(vals)}"
+                )
+            configs[str(key)] = vals
+        object.__setattr__(self, "configs", configs)
+        chain = Chain(links, self.convention == "modified", self.base, self.tool)
+        object.__setattr__(self, "_chain", chain)
+
+    # ------------------------------------------------------------------ table
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return len(self.links)
+
+    @property
+    def revolute(self) -> tuple[bool, ...]:
+        """Per joint, whether it is revolute."""
+        return tuple(link.revolute for link in self.links)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Joint names (``q1`` .. ``qn`` unless the links name them)."""
+        return tuple(link.name or f"q{i + 1}" for i, link in enumerate(self.links))
+
+    def _stack(self, field_name: str) -> torch.Tensor:
+        vals: list[Param] = [getattr(link, field_name) for link in self.links]
+        tens = [v for v in vals if isinstance(v, torch.Tensor)]
+        dtype = torch.promote_types(tens[0].dtype, torch.float32) if tens else torch.float64
+        for t in tens[1:]:
+            dtype = torch.promote_types(dtype, t.dtype)
+        ts = [
+            v.to(dtype) if isinstance(v, torch.Tensor) else torch.tensor(v, dtype=dtype)
+            for v in vals
+        ]
+        return torch.stack(torch.broadcast_tensors(*ts), dim=-1)
+
+    @property
+    def theta(self) -> torch.Tensor:
+        """Joint angle column of the table, (..., n) rad (without q and offset)."""
+        return self._stack("theta")
+
+    @property
+    def d(self) -> torch.Tensor:
+        """Link offset column, (..., n) m (without q and offset for prismatic joints)."""
+        return self._stack("d")
+
+    @property
+    def a(self) -> torch.Tensor:
+        """Link length column, (..., n) m (``a_{i-1}`` in a modified table)."""
+        return self._stack("a")
+
+    @property
+    def alpha(self) -> torch.Tensor:
+        """Link twist column, (..., n) rad (``alpha_{i-1}`` in a modified table)."""
+        return self._stack("alpha")
+
+    @property
+    def offset(self) -> torch.Tensor:
+        """Joint offsets, (..., n) rad or m."""
+        return self._stack("offset")
+
+    @property
+    def qlim(self) -> torch.Tensor:
+        """Joint limits, (n, 2) float64 rad or m; ``(-inf, inf)`` for continuous joints."""
+        lims = [
+            link.qlim if link.qlim is not None else (-math.inf, math.inf) for link in self.links
+        ]
+        return torch.tensor(lims, dtype=torch.float64)
+
+    @property
+    def qdlim(self) -> torch.Tensor:
+        """Velocity limits, (n,) float64 rad/s or m/s; ``inf`` where none is set."""
+        return torch.tensor([link.qdlim or math.inf for link in self.links], dtype=torch.float64)
+
+    @property
+    def qddlim(self) -> torch.Tensor:
+        """Acceleration limits, (n,) float64 rad/s² or m/s²; ``inf`` where none is set."""
+        return torch.tensor([link.qddlim or math.inf for link in self.links], dtype=torch.float64)
+
+    @property
+    def radius(self) -> torch.Tensor:
+        """Collision radius per link, (n,) float64 m."""
+        return torch.tensor([link.radius for link in self.links], dtype=torch.float64)
+
+    def config(self, name: str, *, dtype: torch.dtype = torch.float64) -> torch.Tensor:
+        """A named configuration as a tensor.
+
+        Args:
+            name: Key of :attr:`configs`.
+            dtype: Floating dtype of the result.
+
+        Returns:
+            Joint values, (n,) rad or m.
+        """
+        if name not in self.configs:
+            known = ", ".join(sorted(self.configs)) or "none"
+            raise InputValueError(
+                f"name: unknown configuration {name!r} of {self.name} (known: {known})"
+            )
+        return torch.tensor(self.configs[name], dtype=dtype)
+
+    # ---------------------------------------------------------------- limits
+    def within_limits(self, q: torch.Tensor, *, tol: float = 0.0) -> torch.Tensor:
+        """Whether each configuration lies inside the joint limits.
+
+        Args:
+            q: Joint values, (..., n).
+            tol: Slack allowed beyond each limit (rad or m).
+
+        Returns:
+            Bool tensor (...).
+        """
+        q = self._check_q(q, check=False)
+        lim = self.qlim.to(dtype=q.dtype, device=q.device)
+        return ((q >= lim[:, 0] - tol) & (q <= lim[:, 1] + tol)).all(dim=-1)
+
+    def wrap_to_limits(self, q: torch.Tensor) -> torch.Tensor:
+        """Wrap revolute angles by multiples of 2π into their limits where possible.
+
+        The value in (−π, π] is taken where it fits the limits; otherwise the representative
+        ``q + 2πk`` inside the limits closest to (−π, π]. Values that fit no representative,
+        continuous joints are wrapped into (−π, π]; prismatic joints are returned unchanged.
+
+        Args:
+            q: Joint values, (..., n).
+
+        Returns:
+            Wrapped joint values, (..., n); unchanged where no representative fits.
+        """
+        q = self._check_q(q, check=False)
+        two_pi = 2.0 * math.pi
+        lim = self.qlim.to(dtype=q.dtype, device=q.device)
+        lo, hi = lim[:, 0], lim[:, 1]
+        rev = torch.tensor(self.revolute, device=q.device)
+        principal = q - two_pi * torch.floor((q + math.pi) / two_pi)  # [-pi, pi)
+        principal = torch.where(principal <= -math.pi, principal + two_pi, principal)  # (-pi, pi]
+        best = q
+        found = torch.zeros_like(q, dtype=torch.bool)
+        # candidates ordered by preference: principal value first, then by distance from it
+        for k in (0, 1, -1, 2, -2, 3, -3):
+            cand = principal + k * two_pi
+            ok = (cand >= lo) & (cand <= hi) & ~found
+            best = torch.where(ok, cand, best)
+            found = found | ok
+        return torch.where(rev, best, q)
+
+    # --------------------------------------------------------------------- FK
+    def _check_q(self, q: object, *, check: bool = True) -> torch.Tensor:
+        t = as_float_tensor(q, "q", check=check)
+        if t.dim() == 0 or t.shape[-1] != self.n:
+            raise InputShapeError(
+                f"q: expected shape (..., {self.n}) for {self.name} with {self.n} joints, "
+                f"got {tuple(t.shape)}"
+            )
+        return t
+
+    def fk(self, q: torch.Tensor, *, check: bool = True) -> torch.Tensor:
+        """Forward kinematics of the tool: ``base @ A_1 ... A_n @ tool``.
+
+        Args:
+            q: Joint values, (..., n) rad or m, float32 or float64.
+            check: Check q for NaN and Inf (skipped under ``torch.compile``).
+
+        Returns:
+            Tool poses in the world frame, (..., 4, 4), dtype and device of q. The batch is the
+            broadcast of q's leading dimensions and those of batched parameters.
+        """
+        return self._chain.frames(self._check_q(q, check=check), all_frames=False)
+
+    def fk_all(self, q: torch.Tensor, *, check: bool = True) -> torch.Tensor:
+        """Forward kinematics of every link frame.
+
+        Args:
+            q: Joint values, (..., n) rad or m.
+            check: Check q for NaN and Inf.
+
+        Returns:
+            (..., n + 1, 4, 4): index 0 is the base, index i is ``base @ A_1 ... A_i``; the tool
+            is not applied.
+        """
+        return self._chain.frames(self._check_q(q, check=check), all_frames=True)
+
+    def jacobian(
+        self, q: torch.Tensor, *, frame: Literal["base", "tool"] = "base", check: bool = True
+    ) -> torch.Tensor:
+        """Geometric Jacobian of the tool point (see :func:`dhkin.jacobian.jacobian`).
+
+        Args:
+            q: Joint values, (..., n).
+            frame: ``"base"`` (world frame of fk) or ``"tool"``.
+            check: Check q for NaN and Inf.
+
+        Returns:
+            (..., 6, n), rows (v, w): m/s and rad/s per unit joint rate.
+        """
+        from .jacobian import jacobian
+
+        return jacobian(self, q, frame=frame, check=check)
+
+    # ------------------------------------------------------------- variations
+    def replace(self, **changes: Any) -> DHRobot:
+        """The same robot with new parameters.
+
+        Args:
+            **changes: Any of ``theta, d, a, alpha, offset`` as (..., n) tensors (or sequences
+                of n values), and any of ``base, tool, name, configs, convention``.
+
+        Returns:
+            A new :class:`DHRobot`; unchanged fields are shared.
+        """
+        robot_fields = {"base", "tool", "name", "configs", "convention"}
+        unknown = set(changes) - robot_fields - set(_PARAMS)
+        if unknown:
+            raise InputValueError(
+                f"replace: unknown field(s) {sorted(unknown)}; expected any of "
+                f"{sorted(robot_fields | set(_PARAMS))}"
+            )
+        per_link: list[dict[str, Any]] = [{} for _ in self.links]
+        for key in _PARAMS:
+            if key not in changes:
+                continue
+            val = changes[key]
+            if not isinstance(val, torch.Tensor):
+                val = torch.as_tensor(np.asarray(val, dtype=np.float64))
+            if val.dim() == 0 or val.shape[-1] != self.n:
+                raise RobotTableError(
+                    f"{key}: expected shape (..., {self.n}), got {tuple(val.shape)}"
+                )
+            for i in range(self.n):
+                per_link[i][key] = val[..., i]
+        links = [
+            _rebuild(link, kw) if kw else link
+            for link, kw in zip(self.links, per_link, strict=True)
+        ]
+        kwargs: dict[str, Any] = {
+            "links": links,
+            "convention": self.convention,
+            "base": self.base,
+            "tool": self.tool,
+            "name": self.name,
+            "configs": self.configs,
+        }
+        kwargs.update({k: v for k, v in changes.items() if k in robot_fields})
+        return DHRobot(**kwargs)
+
+    # ---------------------------------------------------------------- interop
+    def to_urdf(self) -> str:
+        """URDF text of this robot (see :func:`dhkin.urdf.to_urdf`)."""
+        from .urdf import to_urdf
+
+        return to_urdf(self)
+
+    def to_pk(self) -> pytorch_kinematics.SerialChain:
+        """A pytorch-kinematics ``SerialChain`` of this robot (see :func:`dhkin.urdf.to_pk`)."""
+        from .urdf import to_pk
+
+        return to_pk(self)
+
+    def __repr__(self) -> str:
+        kinds = "".join("R" if r else "P" for r in self.revolute)
+        return (
+            f"DHRobot(name={self.name!r}, n={self.n}, joints={kinds}, "
+            f"convention={self.convention!r})"
+        )
+
+
+def _rebuild(link: Link, changes: dict[str, Any]) -> Link:
+    cls = Revolute if link.revolute else Prismatic
+    kw: dict[str, Any] = {
+        "theta": link.theta,
+        "d": link.d,
+        "a": link.a,
+        "alpha": link.alpha,
+        "offset": link.offset,
+        "qlim": link.qlim,
+        "qdlim": link.qdlim,
+        "qddlim": link.qddlim,
+        "radius": link.radius,
+        "name": link.name,
+    }
+    kw.update(changes)
+    return cls(**kw)

@@ -1,0 +1,298 @@
+"""Forward kinematics of D-H chains, as pure tensor functions.
+
+The parameters are defined once, in :mod:`dhkin.links`. This module holds the single-link
+transforms (:func:`dh_standard`, :func:`dh_modified`) and the batched chain recursion that
+:meth:`dhkin.DHRobot.fk` and :meth:`dhkin.DHRobot.fk_all` forward to.
+
+Two evaluation paths give the same result:
+
+- large batches, or any tensor parameter: a structure-of-arrays recursion generated for the robot
+  (:mod:`dhkin._soa`);
+- small batches of robots with constant parameters: every link matrix is affine in
+  ``(cos q, sin q, q)``, ``A_i = K_i + cos(theta_i) P_i + sin(theta_i) Q_i + q_i D_i``, so all
+  links are built in a few batched kernels and multiplied in sequence. This keeps the number of
+  tensor operations, which dominates at batch 1, small.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import torch
+
+from ._checks import is_compiling
+from ._soa import Coef, SoAProgram, generate
+from .links import Link, Param
+
+__all__ = ["Chain", "dh_modified", "dh_standard"]
+
+_SNAP = 1e-15  # |cos|, |sin| of a constant angle below this are exact zeros (cos(pi/2) = 6e-17)
+SMALL_BATCH = 16  # at most this many configurations take the matrix path
+CHUNK = 8192  # configurations per cache-sized block of the no-grad path
+
+
+def dh_standard(
+    theta: torch.Tensor, d: torch.Tensor, a: torch.Tensor, alpha: torch.Tensor
+) -> torch.Tensor:
+    """Standard D-H link transform ``Rz(theta) Tz(d) Tx(a) Rx(alpha)``.
+
+    Args:
+        theta: Joint angle, (...) rad.
+        d: Link offset, (...) m.
+        a: Link length, (...) m.
+        alpha: Link twist, (...) rad.
+
+    Returns:
+        Homogeneous transforms, (..., 4, 4), broadcast over the inputs.
+    """
+    theta, d, a, alpha = torch.broadcast_tensors(theta, d, a, alpha)
+    ct, st, ca, sa = theta.cos(), theta.sin(), alpha.cos(), alpha.sin()
+    z, o = torch.zeros_like(ct), torch.ones_like(ct)
+    rows = [ct, -st * ca, st * sa, a * ct, st, ct * ca, -ct * sa, a * st, z, sa, ca, d, z, z, z, o]
+    return torch.stack(rows, dim=-1).reshape(*ct.shape, 4, 4)
+
+
+def dh_modified(
+    theta: torch.Tensor, d: torch.Tensor, a: torch.Tensor, alpha: torch.Tensor
+) -> torch.Tensor:
+    """Modified (Craig) D-H link transform ``Rx(alpha) Tx(a) Rz(theta) Tz(d)``.
+
+    Args:
+        theta: Joint angle theta_i, (...) rad.
+        d: Link offset d_i, (...) m.
+        a: Link length a_{i-1}, (...) m.
+        alpha: Link twist alpha_{i-1}, (...) rad.
+
+    Returns:
+        Homogeneous transforms, (..., 4, 4), broadcast over the inputs.
+    """
+    theta, d, a, alpha = torch.broadcast_tensors(theta, d, a, alpha)
+    ct, st, ca, sa = theta.cos(), theta.sin(), alpha.cos(), alpha.sin()
+    z, o = torch.zeros_like(ct), torch.ones_like(ct)
+    rows = [
+        ct, -st, z, a,
+        st * ca, ct * ca, -sa, -sa * d,
+        st * sa, ct * sa, ca, ca * d,
+        z, z, z, o,
+    ]  # fmt: skip
+    return torch.stack(rows, dim=-1).reshape(*ct.shape, 4, 4)
+
+
+def _cs(angle: float) -> tuple[float, float]:
+    c, s = math.cos(angle), math.sin(angle)
+    return (0.0 if abs(c) < _SNAP else c), (0.0 if abs(s) < _SNAP else s)
+
+
+def _link_np(modified: bool, ct: float, st: float, d: float, a: float, alpha: float) -> np.ndarray:
+    """Top 3x4 block of one link transform, in float64."""
+    ca, sa = _cs(alpha)
+    if modified:
+        rows = [[ct, -st, 0.0, a], [st * ca, ct * ca, -sa, -sa * d], [st * sa, ct * sa, ca, ca * d]]
+    else:
+        rows = [[ct, -st * ca, st * sa, a * ct], [st, ct * ca, -ct * sa, a * st], [0.0, sa, ca, d]]
+    return np.array(rows, dtype=np.float64)
+
+
+Transform = torch.Tensor | None
+
+
+class Chain:
+    """The chain as FK consumes it, built once per robot.
+
+    Args:
+        links: The table's rows.
+        modified: Whether the table is in modified (Craig) D-H.
+        base: Base transform (4, 4) or (..., 4, 4), or None.
+        tool: Tool transform (4, 4) or (..., 4, 4), or None.
+    """
+
+    def __init__(
+        self, links: Sequence[Link], modified: bool, base: Transform, tool: Transform
+    ) -> None:
+        self.n = len(links)
+        self.modified = modified
+        self.revolute = tuple(link.revolute for link in links)
+        eye = torch.eye(4, dtype=torch.float64)
+
+        def const(T: Transform) -> tuple[Transform, np.ndarray | None]:
+            """(tensor transform or None, constant float64 matrix or None for identity)."""
+            if T is None:
+                return None, None
+            if T.requires_grad or T.dim() > 2:
+                return T, None
+            Td = T.detach().to(device="cpu", dtype=torch.float64)
+            return None, (None if bool(torch.equal(Td, eye)) else Td.numpy().copy())
+
+        self.base_t, self.base_c = const(base)
+        self.tool_t, self.tool_c = const(tool)
+        self.tensors: list[torch.Tensor] = []  # tensor parameters, in generator order
+
+        def name(p: Param) -> Coef:
+            if isinstance(p, torch.Tensor):
+                self.tensors.append(p)
+                return f"P[{len(self.tensors) - 1}]"
+            return float(p)
+
+        fields = {
+            f: [name(getattr(link, f)) for link in links]
+            for f in ("theta", "d", "a", "alpha", "offset")
+        }
+        self._fields = fields
+        self._base_entries: list[list[Coef]] | None = (
+            None if self.base_t is None else [[f"BT[{i}][{j}]" for j in range(4)] for i in range(3)]
+        )
+        self._tool_entries: list[list[Coef]] | None = None
+        if self.tool_t is not None:
+            self._tool_entries = [[f"TT[{i}][{j}]" for j in range(4)] for i in range(3)]
+        elif self.tool_c is not None:
+            self._tool_entries = [[float(v) for v in row] for row in self.tool_c[:3]]
+        self.constant = not self.tensors and self.base_t is None and self.tool_t is None
+        self._programs: dict[bool, SoAProgram] = {}
+        self._cache: dict[tuple[torch.dtype, torch.device], tuple[torch.Tensor, ...]] = {}
+        if self.constant:
+            self._affine = self._affine_np(links)
+
+    def _affine_np(self, links: Sequence[Link]) -> tuple[np.ndarray, ...]:
+        """K, P, Q, D (n, 3, 4) and the revolute angle constants (n,)."""
+        K, P, Q, D = (np.zeros((self.n, 3, 4)) for _ in range(4))
+        th0 = np.zeros(self.n)
+        for i, link in enumerate(links):
+            theta, d, a, alpha, off = (
+                float(getattr(link, f)) for f in ("theta", "d", "a", "alpha", "offset")
+            )
+            if link.revolute:
+                th0[i] = theta + off
+                K[i] = _link_np(self.modified, 0.0, 0.0, d, a, alpha)
+                P[i] = _link_np(self.modified, 1.0, 0.0, d, a, alpha) - K[i]
+                Q[i] = _link_np(self.modified, 0.0, 1.0, d, a, alpha) - K[i]
+            else:
+                ct, st = _cs(theta)
+                K[i] = _link_np(self.modified, ct, st, d + off, a, alpha)
+                D[i] = _link_np(self.modified, ct, st, d + off + 1.0, a, alpha) - K[i]
+        return K, P, Q, D, th0
+
+    # ---------------------------------------------------------------------------------
+    def _consts(self, like: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        """Constants in q's dtype and device, cached: base columns, 0, 1, and the affine terms."""
+        key = (like.dtype, like.device)
+        hit = self._cache.get(key)
+        if hit is None:
+
+            def tt(m: np.ndarray | float) -> torch.Tensor:
+                return torch.tensor(m, dtype=like.dtype, device=like.device)
+
+            base = self.base_c if self.base_c is not None else np.eye(4)
+            hit = (*(tt(base[:3, j : j + 1]) for j in range(4)), tt(0.0), tt(1.0))
+            if self.constant:
+                tool = self.tool_c if self.tool_c is not None else np.eye(4)
+                hit += (*(tt(m) for m in self._affine), tt(np.array([0.0, 0.0, 0.0, 1.0])))
+                hit += (tt(base), tt(tool))
+            self._cache[key] = hit
+        return hit
+
+    def _program(self, all_frames: bool) -> SoAProgram:
+        prog = self._programs.get(all_frames)
+        if prog is None:
+            f = self._fields
+            prog = generate(
+                modified=self.modified,
+                revolute=self.revolute,
+                theta=f["theta"],
+                d=f["d"],
+                a=f["a"],
+                alpha=f["alpha"],
+                offset=f["offset"],
+                base_entries=self._base_entries,
+                tool_entries=self._tool_entries,
+                all_frames=all_frames,
+            )
+            self._programs[all_frames] = prog
+        return prog
+
+    def param_batch_shape(self) -> torch.Size:
+        """Broadcast batch shape of the tensor parameters (transforms without matrix dims)."""
+        shapes = [t.shape for t in self.tensors]
+        shapes += [T.shape[:-2] for T in (self.base_t, self.tool_t) if T is not None]
+        return torch.broadcast_shapes(*shapes) if shapes else torch.Size()
+
+    def frames(self, q: torch.Tensor, *, all_frames: bool) -> torch.Tensor:
+        """Batched forward kinematics.
+
+        Args:
+            q: Joint values, (..., n) rad or m, floating point.
+            all_frames: If False, return ``base @ A_1 ... A_n @ tool``; if True, the frames
+                ``base @ A_1 ... A_i`` for i = 0..n (no tool).
+
+        Returns:
+            (..., 4, 4), or (..., n + 1, 4, 4) with ``all_frames``; the batch is the broadcast of
+            q's leading dimensions and those of any batched parameter.
+        """
+        n = self.n
+        if self.constant:
+            batch = q.shape[:-1]
+            B = math.prod(batch)
+            if B <= SMALL_BATCH:
+                return self._frames_small(q.reshape(B, n), all_frames).reshape(
+                    *batch, *((n + 1, 4, 4) if all_frames else (4, 4))
+                )
+        else:
+            batch = torch.broadcast_shapes(q.shape[:-1], self.param_batch_shape())
+            B = math.prod(batch)
+        qf = q.expand(*batch, n).reshape(B, n)
+        P = [_flat(t, batch, B, qf) for t in self.tensors]
+        BT = TT = None
+        if self.base_t is not None:  # entries as (B,) rows
+            BT = self.base_t.to(qf).expand(*batch, 4, 4).reshape(B, 4, 4).permute(1, 2, 0)
+        if self.tool_t is not None:  # entries as (B,) rows or 0-d
+            TT = self.tool_t.to(qf)
+            if TT.dim() > 2:
+                TT = TT.expand(*batch, 4, 4).reshape(B, 4, 4).permute(1, 2, 0)
+        fn = self._program(all_frames).fn
+        consts = self._consts(qf)[:6]
+        shape = (*batch, *((n + 1, 4, 4) if all_frames else (4, 4)))
+        grad = torch.is_grad_enabled() and (
+            qf.requires_grad or bool(P) or BT is not None or TT is not None
+        )
+        if B <= CHUNK or grad or is_compiling():
+            return fn(qf.t().contiguous(), P, BT, TT, consts, B).reshape(shape)
+        # Inference on a large batch: chunks that stay in cache, written into one output.
+        width = 16 * (n + 1) if all_frames else 16
+        out = torch.empty((B, width), dtype=qf.dtype, device=qf.device)
+        for k in range(0, B, CHUNK):
+            m = min(CHUNK, B - k)
+            out[k : k + m] = fn(qf[k : k + m].t().contiguous(), P, BT, TT, consts, m)
+        return out.reshape(shape)
+
+    def _frames_small(self, q: torch.Tensor, all_frames: bool) -> torch.Tensor:
+        """Matrix path for (B, n) q with constant parameters: (B, 4, 4) or (B, n + 1, 4, 4)."""
+        c = self._consts(q)
+        K, Pm, Qm, D, th0, bottom, base, tool = c[6:]
+        B = q.shape[0]
+        A = K
+        if any(self.revolute):
+            th = q + th0
+            A = torch.addcmul(A, th.cos()[..., None, None], Pm)
+            A = torch.addcmul(A, th.sin()[..., None, None], Qm)
+        if not all(self.revolute):
+            A = torch.addcmul(A, q[..., None, None], D)
+        A = torch.cat((A, bottom.expand(B, self.n, 1, 4)), dim=-2)
+        T = A[:, 0] if self.base_c is None else torch.matmul(base, A[:, 0])
+        if all_frames:
+            frames = [base.expand(B, 4, 4), T]
+            for i in range(1, self.n):
+                T = torch.bmm(T, A[:, i])
+                frames.append(T)
+            return torch.stack(frames, dim=1)
+        for i in range(1, self.n):
+            T = torch.bmm(T, A[:, i])
+        if self.tool_c is not None:
+            T = torch.matmul(T, tool)
+        return T
+
+
+def _flat(p: torch.Tensor, batch: torch.Size, B: int, like: torch.Tensor) -> torch.Tensor:
+    """A tensor parameter as a 0-d tensor, or a (B,) tensor in the flattened batch."""
+    p = p.to(dtype=like.dtype, device=like.device)
+    return p if p.dim() == 0 else p.expand(batch).reshape(B)
