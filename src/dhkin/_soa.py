@@ -216,4 +216,5 @@ def generate(
     )
     namespace: dict[str, object] = {"torch": torch}
     exec(compile(src, f"<dhkin fk n={n}>", "exec"), namespace)
-    return SoAProgram(fn=namespace["fk_soa"], source=src)
+    fn = cast("Callable[..., torch.Tensor]", namespace["fk_soa"])
+    return SoAProgram(fn=fn, source=src)
