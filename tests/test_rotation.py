@@ -734,3 +734,14 @@ def test_quaternion_multiply_broadcasts() -> None:
     torch.testing.assert_close(
         quat_wxyz_to_matrix(prod), rotx(torch.tensor(0.3, dtype=F64)) @ quat_wxyz_to_matrix(Q)
     )
+
+
+@pytest.mark.parametrize("seq", EULER_SEQUENCES)
+def test_matrix_to_euler_gimbal_lock_float32(seq: str) -> None:
+    first = torch.linspace(-3.0, 3.0, 25)
+    for mid in lock_mids(seq):
+        angles = torch.stack((first, torch.full_like(first, mid), torch.full_like(first, 0.7)), -1)
+        R = euler_to_matrix(angles, seq)
+        ours = matrix_to_euler(R, seq)
+        assert bool((ours[..., 2] == 0).all())
+        torch.testing.assert_close(euler_to_matrix(ours, seq), R, atol=1e-5, rtol=0)

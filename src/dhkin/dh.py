@@ -34,7 +34,9 @@ def _as_transform(T: object, name: str) -> torch.Tensor | None:
     if not isinstance(T, torch.Tensor):
         t = t.to(torch.float64)
     check_last_dims(t, name, (4, 4), "homogeneous transform")
-    bottom = t[..., 3, :].detach()
+    if t.requires_grad:  # only the top 3x4 block enters FK; perturbations (gradcheck) are fine
+        return t
+    bottom = t[..., 3, :]
     expect = torch.tensor([0.0, 0.0, 0.0, 1.0], dtype=t.dtype, device=t.device)
     if not bool(torch.allclose(bottom, expect.expand_as(bottom), atol=1e-9)):
         raise RobotTableError(

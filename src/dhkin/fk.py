@@ -150,6 +150,8 @@ class Chain:
             self._tool_entries = [[float(v) for v in row] for row in self.tool_c[:3]]
         self.constant = not self.tensors and self.base_t is None and self.tool_t is None
         self._programs: dict[bool, SoAProgram] = {}
+        for all_frames in (False, True):  # generated eagerly: torch.compile can't trace exec
+            self._program(all_frames)
         self._cache: dict[tuple[torch.dtype, torch.device], tuple[torch.Tensor, ...]] = {}
         if self.constant:
             self._affine = self._affine_np(links)

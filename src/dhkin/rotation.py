@@ -22,9 +22,9 @@ Special points (angle 0 and pi, gimbal lock, the identity for :func:`geodesic_an
 finite gradients by construction: every branch that is not taken is fed safe values
 ("safe ``where``"), and series expansions replace ``0 / 0`` forms near angle 0.
 
-Every public function takes a keyword ``check`` (default True): input dtype and shape are always
-validated; with ``check=True`` values are also checked for NaN/Inf (skipped under
-``torch.compile``). Pass ``check=False`` in hot loops.
+Input dtype and shape are always validated. The conversions also take a keyword ``check``
+(default True) that adds NaN/Inf value checks (skipped under ``torch.compile``); pass
+``check=False`` in hot loops. The predicate :func:`is_rotation` never checks values.
 """
 
 from __future__ import annotations
@@ -517,8 +517,8 @@ def _parse_seq(seq: object) -> tuple[tuple[int, int, int], bool]:
 
 
 def _gimbal_tol(dtype: torch.dtype) -> float:
-    """Gimbal-lock tolerance (rad) on the middle angle: scipy's 1e-7, sqrt(eps) in float32."""
-    return max(1e-7, math.sqrt(torch.finfo(dtype).eps))
+    """Gimbal-lock tolerance (rad) on the middle angle: scipy's 1e-7, or 32 eps if larger."""
+    return max(1e-7, 32.0 * torch.finfo(dtype).eps)
 
 
 def euler_to_matrix(angles: Tensor, seq: str, *, check: bool = True) -> Tensor:
@@ -656,9 +656,10 @@ def matrix_to_euler(R: Tensor, seq: str, *, check: bool = True) -> Tensor:
     and in [-pi/2, pi/2] for Cardan sequences (``"XYZ"``).
 
     Gimbal lock (middle angle within ``tol`` of 0 or pi for proper Euler, of +-pi/2 for Cardan;
-    ``tol = 1e-7`` rad in float64 as in scipy, ``sqrt(eps)`` in lower precision): only the sum
-    or difference of the outer angles is defined, and the *third* returned angle is set to 0
-    (as scipy does, without a warning); the matrix is still reproduced exactly.
+    ``tol = 1e-7`` rad in float64 as in scipy, ``32 eps`` = 3.8e-6 rad in float32): only the
+    sum or difference of the outer angles is defined, and the *third* returned angle is set to
+    0 (as scipy does, without a warning). The first angle then carries the whole rotation, so
+    the matrix is reproduced exactly at the lock and to within about ``tol`` inside the band.
 
     Computed from the quaternion with atan2 only, so it is accurate near the singularity and the
     gradient is finite everywhere (at gimbal lock it is that of the chosen branch).

@@ -7,9 +7,9 @@ coordinates in the reference frame: ``x_ref = R @ x + p``. Points are homogeneou
 only rotated). Inverses use the closed form ``[R^T, -R^T p]``, never a general 4x4 inverse.
 
 All functions are pure tensor functions batched over leading dimensions ``(...)`` that
-broadcast NumPy-style, and follow the dtype and device of their first tensor argument. Every
-public function takes a keyword ``check`` (default True) that adds NaN/Inf value checks
-(skipped under ``torch.compile``); dtypes and shapes are always validated.
+broadcast NumPy-style, and follow the dtype and device of their first tensor argument. Dtypes
+and shapes are always validated; every function but :func:`is_transform` takes a keyword
+``check`` (default True) that adds NaN/Inf value checks (skipped under ``torch.compile``).
 
 Units: positions in m, linear velocities in m/s, accelerations in m/s^2, angles in rad, angular
 velocities in rad/s, angular accelerations in rad/s^2.

@@ -1,0 +1,311 @@
+"""Properties of forward kinematics: shapes, dtypes, paths, gradients, errors.
+
+Reference values against Robotics Toolbox, pytorch-kinematics and yourdfpy live in
+test_fk_rtb.py and test_urdf.py; here the checks are structural and against closed forms.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import dhkin
+from dhkin import fk as fkmod
+from dhkin.fk import dh_modified, dh_standard
+
+PI = math.pi
+SHAPES = [(), (1,), (3, 1, 2)]
+DTYPES = [torch.float32, torch.float64]
+
+
+def seed_puma() -> dhkin.DHRobot:
+    """The seed course's PUMA 560 table (m, rad), written out here independently of the YAML."""
+    d = [0.0, 0.14909, 0.0, 0.43307, 0.0, 0.05625]
+    a = [0.0, 0.4318, 0.0, 0.0, 0.0, 0.0]
+    alpha = [-PI / 2, 0.0, PI / 2, -PI / 2, PI / 2, 0.0]
+    return dhkin.DHRobot(
+        [dhkin.Revolute(d=d[i], a=a[i], alpha=alpha[i]) for i in range(6)], name="puma"
+    )
+
+
+def mixed_robot(modified: bool, base: bool = True, tool: bool = True) -> dhkin.DHRobot:
+    """A 5-joint table with a prismatic joint, offsets, odd twists, base and tool."""
+    g = torch.Generator().manual_seed(7)
+    r = lambda: float(torch.rand((), generator=g)) * 2 - 1  # noqa: E731
+    links = [
+        dhkin.Revolute(d=r(), a=r(), alpha=r() * PI, offset=r()),
+        dhkin.Prismatic(theta=r() * PI, a=r(), alpha=PI / 2, offset=r() * 0.1),
+        dhkin.Revolute(d=0.0, a=r(), alpha=0.0, theta=0.3),
+        dhkin.Revolute(d=r(), a=0.0, alpha=-PI / 2),
+        dhkin.Revolute(d=r(), a=r(), alpha=r()),
+    ]
+    T = dhkin_transform(0.3, -0.2, 0.5, 0.1, 0.2, 0.3)
+    return dhkin.DHRobot(
+        links,
+        convention="modified" if modified else "standard",
+        base=T if base else None,
+        tool=T.inverse() if tool else None,
+    )
+
+
+def dhkin_transform(x: float, y: float, z: float, rx: float, ry: float, rz: float) -> torch.Tensor:
+    c, s = math.cos, math.sin
+    Rx = torch.tensor([[1, 0, 0], [0, c(rx), -s(rx)], [0, s(rx), c(rx)]], dtype=torch.float64)
+    Ry = torch.tensor([[c(ry), 0, s(ry)], [0, 1, 0], [-s(ry), 0, c(ry)]], dtype=torch.float64)
+    Rz = torch.tensor([[c(rz), -s(rz), 0], [s(rz), c(rz), 0], [0, 0, 1]], dtype=torch.float64)
+    T = torch.eye(4, dtype=torch.float64)
+    T[:3, :3] = Rz @ Ry @ Rx
+    T[:3, 3] = torch.tensor([x, y, z], dtype=torch.float64)
+    return T
+
+
+def reference_fk(robot: dhkin.DHRobot, q: torch.Tensor, *, tool: bool = True) -> torch.Tensor:
+    """Plain product of the single-link matrices, one configuration at a time."""
+    link = dh_modified if robot.convention == "modified" else dh_standard
+    T = robot.base.clone() if robot.base is not None else torch.eye(4, dtype=q.dtype)
+    T = T.to(q.dtype)
+    for i, L in enumerate(robot.links):
+        th = torch.as_tensor(L.theta, dtype=q.dtype) + (L.offset + q[i] if L.revolute else 0.0)
+        d = torch.as_tensor(L.d, dtype=q.dtype) + (0.0 if L.revolute else L.offset + q[i])
+        A = link(
+            th, d, torch.as_tensor(L.a, dtype=q.dtype), torch.as_tensor(L.alpha, dtype=q.dtype)
+        )
+        T = T @ A
+    if tool and robot.tool is not None:
+        T = T @ robot.tool.to(q.dtype)
+    return T
+
+
+# ------------------------------------------------------------------------ closed forms
+def test_planar_2r_closed_form() -> None:
+    arm = dhkin.DHRobot([dhkin.Revolute(a=0.5), dhkin.Revolute(a=0.5)])
+    q = torch.tensor([[PI / 2, -PI / 2], [0.3, 0.4]], dtype=torch.float64)
+    T = arm.fk(q)
+    x = 0.5 * torch.cos(q[:, 0]) + 0.5 * torch.cos(q[:, 0] + q[:, 1])
+    y = 0.5 * torch.sin(q[:, 0]) + 0.5 * torch.sin(q[:, 0] + q[:, 1])
+    torch.testing.assert_close(T[:, 0, 3], x)
+    torch.testing.assert_close(T[:, 1, 3], y)
+    torch.testing.assert_close(T[0, :3, 3], torch.tensor([0.5, 0.5, 0.0], dtype=torch.float64))
+
+
+def test_puma_position_closed_form() -> None:
+    """Wrist-centre position of the PUMA against the textbook closed form (Spong, Craig)."""
+    puma = seed_puma()
+    q = torch.rand(50, 6, dtype=torch.float64) * 4 - 2
+    Ts = puma.fk_all(q)
+    q1, q2, q3 = q[:, 0], q[:, 1], q[:, 2]
+    d2, a2, d4 = 0.14909, 0.4318, 0.43307
+    # wrist centre = origin of frame 4 (= 3 with d4 along z3)
+    r = a2 * torch.cos(q2) + d4 * torch.sin(q2 + q3)
+    x = torch.cos(q1) * r - d2 * torch.sin(q1)
+    y = torch.sin(q1) * r + d2 * torch.cos(q1)
+    z = -a2 * torch.sin(q2) + d4 * torch.cos(q2 + q3)
+    torch.testing.assert_close(Ts[:, 4, :3, 3], torch.stack([x, y, z], -1))
+
+
+# ---------------------------------------------------------------------- structure
+@pytest.mark.parametrize("shape", SHAPES)
+@pytest.mark.parametrize("dtype", DTYPES)
+@pytest.mark.parametrize("modified", [False, True])
+def test_shapes_dtypes_and_batched_equals_looped(shape, dtype, modified) -> None:
+    robot = mixed_robot(modified)
+    q = torch.rand(*shape, robot.n, dtype=dtype) * 2 - 1
+    T = robot.fk(q)
+    Ts = robot.fk_all(q)
+    assert T.shape == (*shape, 4, 4) and T.dtype == dtype
+    assert Ts.shape == (*shape, robot.n + 1, 4, 4) and Ts.dtype == dtype
+    flat = q.reshape(-1, robot.n).double()
+    tol = 1e-5 if dtype == torch.float32 else 1e-12
+    for k, qk in enumerate(flat):
+        ref = reference_fk(robot, qk)
+        torch.testing.assert_close(T.reshape(-1, 4, 4)[k].double(), ref, atol=tol, rtol=0)
+        ref_last = reference_fk(robot, qk, tool=False)
+        torch.testing.assert_close(
+            Ts.reshape(-1, robot.n + 1, 4, 4)[k, -1].double(), ref_last, atol=tol, rtol=0
+        )
+
+
+@pytest.mark.parametrize("B", [1, fkmod.SMALL_BATCH, fkmod.SMALL_BATCH + 1, fkmod.CHUNK + 5])
+def test_evaluation_paths_agree(B) -> None:
+    """The small-batch matrix path, the generated path and the chunked path give one answer."""
+    robot = mixed_robot(False)
+    q = torch.rand(B, robot.n, dtype=torch.float64) * 6 - 3
+    T = robot.fk(q)
+    Ts = robot.fk_all(q)
+    ref = torch.stack([reference_fk(robot, qk) for qk in q[:: max(1, B // 50)]])
+    torch.testing.assert_close(T[:: max(1, B // 50)], ref, atol=1e-12, rtol=0)
+    torch.testing.assert_close(Ts[..., -1, :, :] @ robot.tool, T, atol=1e-12, rtol=0)
+    with torch.no_grad():
+        torch.testing.assert_close(robot.fk(q), T, atol=1e-13, rtol=0)
+
+
+def test_fk_all_frame_zero_is_base_and_tool_not_applied() -> None:
+    robot = mixed_robot(True)
+    q = torch.rand(4, robot.n, dtype=torch.float64)
+    Ts = robot.fk_all(q)
+    torch.testing.assert_close(Ts[:, 0], robot.base.expand(4, 4, 4))
+    torch.testing.assert_close(Ts[:, -1] @ robot.tool, robot.fk(q))
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.floats(-10, 10), min_size=6, max_size=6))
+def test_result_is_se3(qs) -> None:
+    T = seed_puma().fk(torch.tensor(qs, dtype=torch.float64))
+    R = T[:3, :3]
+    torch.testing.assert_close(R.T @ R, torch.eye(3, dtype=torch.float64), atol=1e-12, rtol=0)
+    assert abs(float(torch.det(R)) - 1.0) < 1e-12
+    torch.testing.assert_close(T[3], torch.tensor([0.0, 0.0, 0.0, 1.0], dtype=torch.float64))
+
+
+def test_prismatic_only_chain() -> None:
+    robot = dhkin.DHRobot([dhkin.Prismatic(), dhkin.Prismatic(alpha=PI / 2, theta=PI / 2)])
+    for B in (1, 40):
+        q = torch.rand(B, 2, dtype=torch.float64)
+        ref = torch.stack([reference_fk(robot, qk) for qk in q])
+        torch.testing.assert_close(robot.fk(q), ref, atol=1e-12, rtol=0)
+
+
+def test_output_follows_q_dtype_with_tensor_parameters() -> None:
+    robot = seed_puma().replace(
+        a=torch.tensor([0.0, 0.4318, 0.0, 0.0, 0.0, 0.0], dtype=torch.float64)
+    )
+    T = robot.fk(torch.zeros(6, dtype=torch.float32))
+    assert T.dtype == torch.float32
+
+
+# ------------------------------------------------------------------ batched params
+def test_batched_parameters_broadcast_against_q() -> None:
+    puma = seed_puma()
+    d = puma.d.expand(5, 6).clone()
+    d[:, 3] = torch.linspace(0.3, 0.5, 5, dtype=torch.float64)
+    batch = puma.replace(d=d)
+    q = torch.rand(6, dtype=torch.float64)
+    T = batch.fk(q)
+    assert T.shape == (5, 4, 4)
+    for k in range(5):
+        torch.testing.assert_close(T[k], puma.replace(d=d[k].tolist()).fk(q), atol=1e-12, rtol=0)
+    q2 = torch.rand(2, 1, 6, dtype=torch.float64)
+    assert batch.fk(q2).shape == (2, 5, 4, 4)
+    assert batch.fk_all(q2).shape == (2, 5, 7, 4, 4)
+
+
+def test_batched_base_and_tool() -> None:
+    robot = mixed_robot(False)
+    bases = torch.stack([dhkin_transform(0.1 * k, 0, 0, 0, 0, 0.2 * k) for k in range(3)])
+    r2 = robot.replace(base=bases)
+    q = torch.rand(3, robot.n, dtype=torch.float64)
+    T = r2.fk(q)
+    for k in range(3):
+        torch.testing.assert_close(T[k], bases[k] @ torch.linalg.solve(robot.base, robot.fk(q[k])))
+
+
+# --------------------------------------------------------------------- gradients
+@pytest.mark.parametrize("modified", [False, True])
+def test_gradcheck_joints(modified) -> None:
+    robot = mixed_robot(modified)
+    q = (torch.rand(3, robot.n, dtype=torch.float64) * 2 - 1).requires_grad_()
+    assert torch.autograd.gradcheck(robot.fk, (q,))
+    assert torch.autograd.gradcheck(robot.fk_all, (q,))
+
+
+@pytest.mark.parametrize("field", ["theta", "d", "a", "alpha", "offset"])
+@pytest.mark.parametrize("modified", [False, True])
+def test_gradcheck_parameters(field, modified) -> None:
+    robot = mixed_robot(modified)
+    q = torch.rand(2, robot.n, dtype=torch.float64)
+    p0 = getattr(robot, field).clone().requires_grad_()
+
+    def f(p: torch.Tensor) -> torch.Tensor:
+        return robot.replace(**{field: p}).fk(q)
+
+    assert torch.autograd.gradcheck(f, (p0,))
+
+
+def test_gradcheck_base_tool() -> None:
+    robot = mixed_robot(False)
+    q = torch.rand(2, robot.n, dtype=torch.float64)
+    base = robot.base.clone().requires_grad_()
+    tool = robot.tool.clone().requires_grad_()
+    assert torch.autograd.gradcheck(lambda b, t: robot.replace(base=b, tool=t).fk(q), (base, tool))
+
+
+def test_double_backward() -> None:
+    robot = mixed_robot(False)
+    q = torch.rand(2, robot.n, dtype=torch.float64, requires_grad=True)
+    assert torch.autograd.gradgradcheck(robot.fk, (q,))
+    d = robot.d.clone().requires_grad_()
+    assert torch.autograd.gradgradcheck(lambda p: robot.replace(d=p).fk(q.detach()), (d,))
+
+
+@pytest.mark.parametrize(
+    "q",
+    [
+        [0.0] * 6,  # theta = 0
+        [PI] * 6,  # theta = pi
+        [0.0, -PI / 2, PI / 2, 0.0, 0.0, 0.0],  # stretched arm (elbow singular)
+        [0.3, -0.4, 0.5, 0.7, 0.0, 0.2],  # wrist singularity (q5 = 0)
+    ],
+)
+def test_gradients_finite_at_special_points(q) -> None:
+    puma = seed_puma()
+    qt = torch.tensor(q, dtype=torch.float64, requires_grad=True)
+    params = puma.alpha.clone().requires_grad_()
+    T = puma.replace(alpha=params).fk(qt)
+    (T**2).sum().backward()
+    assert torch.isfinite(qt.grad).all() and torch.isfinite(params.grad).all()
+
+
+# ---------------------------------------------------------------------- compile
+@pytest.mark.slow
+def test_torch_compile_fullgraph() -> None:
+    puma = seed_puma()
+    f = torch.compile(puma.fk, fullgraph=True)
+    for B in (4, 100):
+        q = torch.rand(B, 6, dtype=torch.float64)
+        torch.testing.assert_close(f(q), puma.fk(q), atol=1e-12, rtol=0)
+
+
+# ------------------------------------------------------------------------ errors
+def test_error_wrong_last_dim() -> None:
+    with pytest.raises(dhkin.DHKinError, match=r"q: expected shape \(\.\.\., 6\)"):
+        seed_puma().fk(torch.zeros(5))
+    with pytest.raises(dhkin.DHKinError, match="q: expected shape"):
+        seed_puma().fk(torch.tensor(0.0))
+
+
+def test_error_integer_dtype() -> None:
+    with pytest.raises(dhkin.DHKinError, match="q: expected a floating-point"):
+        seed_puma().fk(torch.zeros(6, dtype=torch.int64))
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_error_nan_inf(bad) -> None:
+    q = torch.zeros(3, 6)
+    q[1, 2] = bad
+    with pytest.raises(dhkin.DHKinError, match="q: expected finite"):
+        seed_puma().fk(q)
+    seed_puma().fk(q, check=False)  # value checks skipped on request
+
+
+def test_error_empty_table_and_convention() -> None:
+    with pytest.raises(dhkin.DHKinError, match="links: expected at least one link"):
+        dhkin.DHRobot([])
+    with pytest.raises(dhkin.DHKinError, match="convention: expected 'standard' or 'modified'"):
+        dhkin.DHRobot([dhkin.Revolute()], convention="craig")  # type: ignore[arg-type]
+
+
+def test_error_bad_link_fields() -> None:
+    with pytest.raises(dhkin.DHKinError, match="qlim"):
+        dhkin.Revolute(qlim=(1.0, -1.0))
+    with pytest.raises(dhkin.DHKinError, match="d: expected a finite number"):
+        dhkin.Revolute(d=math.nan)
+    with pytest.raises(dhkin.DHKinError, match="base"):
+        dhkin.DHRobot([dhkin.Revolute()], base=torch.zeros(3, 3))
+
+
+def test_errors_are_value_errors() -> None:
+    assert issubclass(dhkin.DHKinError, ValueError)
