@@ -1,0 +1,187 @@
+"""FK speed of dhkin against its peers, measured in one process.
+
+Peers (DESIGN.md §5): pytorch-kinematics on the URDF that ``robot.to_urdf()`` writes, Robotics
+Toolbox's ``fkine`` on the same D-H table, and a fused numba loop as the CPU floor (one scalar
+loop over the batch, parallel over all cores, no allocation inside, carrying R and p through the
+3x4 recursion).
+
+Run: ``.venv/bin/python benchmarks/fk.py`` (``--quick`` for fewer repeats). Needs the ``bench``
+extra (numba) and the ``dev`` extra (roboticstoolbox-python).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import time
+import warnings
+from collections.abc import Callable
+
+import numpy as np
+import torch
+
+import dhkin
+
+warnings.filterwarnings("ignore")
+
+
+def median_time(fn: Callable[[], object], repeats: int, min_time: float = 0.05) -> float:
+    """Median seconds per call over ``repeats`` timed groups (each at least ``min_time`` long)."""
+    fn()
+    t0 = time.perf_counter()
+    fn()
+    one = max(time.perf_counter() - t0, 1e-7)
+    inner = max(1, int(min_time / one))
+    samples = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(inner):
+            fn()
+        samples.append((time.perf_counter() - t0) / inner)
+    return statistics.median(samples)
+
+
+def numba_floor() -> Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], None]:
+    """The fused CPU floor: standard D-H FK, parallel over the batch, no allocation inside."""
+    import numba
+
+    @numba.njit(parallel=True, fastmath=False, cache=False)
+    def fk_floor(q, d, a, alpha, out):  # type: ignore[no-untyped-def]
+        B, n = q.shape
+        for b in numba.prange(B):
+            r00 = 1.0
+            r01 = 0.0
+            r02 = 0.0
+            r10 = 0.0
+            r11 = 1.0
+            r12 = 0.0
+            r20 = 0.0
+            r21 = 0.0
+            r22 = 1.0
+            px = 0.0
+            py = 0.0
+            pz = 0.0
+            for i in range(n):
+                ct = math.cos(q[b, i])
+                st = math.sin(q[b, i])
+                ca = math.cos(alpha[i])
+                sa = math.sin(alpha[i])
+                # p += R @ (a ct, a st, d)
+                lx = a[i] * ct
+                ly = a[i] * st
+                lz = d[i]
+                px += r00 * lx + r01 * ly + r02 * lz
+                py += r10 * lx + r11 * ly + r12 * lz
+                pz += r20 * lx + r21 * ly + r22 * lz
+                # R = R @ Rz(theta) Rx(alpha)
+                m00, m01, m02 = ct, -st * ca, st * sa
+                m10, m11, m12 = st, ct * ca, -ct * sa
+                m21, m22 = sa, ca
+                n00 = r00 * m00 + r01 * m10
+                n01 = r00 * m01 + r01 * m11 + r02 * m21
+                n02 = r00 * m02 + r01 * m12 + r02 * m22
+                n10 = r10 * m00 + r11 * m10
+                n11 = r10 * m01 + r11 * m11 + r12 * m21
+                n12 = r10 * m02 + r11 * m12 + r12 * m22
+                n20 = r20 * m00 + r21 * m10
+                n21 = r20 * m01 + r21 * m11 + r22 * m21
+                n22 = r20 * m02 + r21 * m12 + r22 * m22
+                r00, r01, r02 = n00, n01, n02
+                r10, r11, r12 = n10, n11, n12
+                r20, r21, r22 = n20, n21, n22
+            out[b, 0, 0] = r00
+            out[b, 0, 1] = r01
+            out[b, 0, 2] = r02
+            out[b, 0, 3] = px
+            out[b, 1, 0] = r10
+            out[b, 1, 1] = r11
+            out[b, 1, 2] = r12
+            out[b, 1, 3] = py
+            out[b, 2, 0] = r20
+            out[b, 2, 1] = r21
+            out[b, 2, 2] = r22
+            out[b, 2, 3] = pz
+            out[b, 3, 0] = 0.0
+            out[b, 3, 1] = 0.0
+            out[b, 3, 2] = 0.0
+            out[b, 3, 3] = 1.0
+
+    return fk_floor  # type: ignore[no-any-return]
+
+
+def main() -> None:  # noqa: D103
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--quick", action="store_true", help="fewer repeats")
+    args = parser.parse_args()
+    repeats = 3 if args.quick else 7
+
+    import pytorch_kinematics as pk
+    import roboticstoolbox as rtb
+
+    robot = dhkin.load_robot("puma560")
+    chain = robot.to_pk()
+    rtb_robot = rtb.DHRobot(
+        [
+            rtb.RevoluteDH(d=float(L.d), a=float(L.a), alpha=float(L.alpha), offset=0.0)
+            for L in robot.links
+        ]
+    )
+    floor = numba_floor()
+    table = [robot.d.numpy(), robot.a.numpy(), robot.alpha.numpy()]
+    lim = robot.qlim
+    print(f"PUMA 560 ({robot.name}), torch {torch.__version__}, threads={torch.get_num_threads()},")
+    print(f"pytorch-kinematics {pk.__version__ if hasattr(pk, '__version__') else ''}, device=cpu")
+    hdr = (
+        f"{'batch':>7} {'dtype':>7} | {'dhkin fk':>10} {'fk+bwd':>10} {'bwd/fk':>6} | "
+        f"{'numba':>9} {'dhkin/numba':>11} | {'pk':>10} {'pk/dhkin':>9} | "
+        f"{'rtb':>10} {'rtb/dhkin':>9}"
+    )
+    print("ns per configuration (medians); ratios > 1 mean dhkin is faster, except dhkin/numba")
+    print(hdr)
+    print("-" * len(hdr))
+    rows = []
+    for B in (1, 1_000, 100_000):
+        for dtype in (torch.float32, torch.float64):
+            g = torch.Generator().manual_seed(B)
+            u = torch.rand(B, robot.n, generator=g, dtype=torch.float64)
+            q = (lim[:, 0] + u * (lim[:, 1] - lim[:, 0])).to(dtype)
+            t_fk = median_time(lambda q=q: robot.fk(q), repeats)
+            qg = q.clone().requires_grad_()
+            t_bwd = median_time(lambda qg=qg: robot.fk(qg).sum().backward(), repeats)
+            qn = q.numpy()
+            out = np.empty((B, 4, 4), dtype=qn.dtype)
+            tab = [t.astype(qn.dtype) for t in table]
+            t_nb = median_time(lambda qn=qn, out=out, tab=tab: floor(qn, *tab, out), repeats)
+            ref = robot.fk(q).numpy()
+            floor(qn, *tab, out)
+            assert np.abs(out - ref).max() < (1e-4 if dtype == torch.float32 else 1e-10)
+            ch = chain.to(dtype=dtype)
+            t_pk = median_time(lambda q=q, ch=ch: ch.forward_kinematics(q).get_matrix(), repeats)
+            k = min(B, 200)
+            qk = q[:k].double().numpy()
+            t_rtb = median_time(lambda qk=qk: [rtb_robot.fkine(v) for v in qk], 3) / k * B
+            ns = lambda t: t / B * 1e9  # noqa: E731
+            rows.append((B, dtype, t_fk, t_bwd, t_nb, t_pk, t_rtb))
+            print(
+                f"{B:>7} {str(dtype)[6:]:>7} | {ns(t_fk):>10.1f} {ns(t_bwd):>10.1f} "
+                f"{t_bwd / t_fk:>6.2f} | {ns(t_nb):>9.1f} {t_fk / t_nb:>11.2f} | "
+                f"{ns(t_pk):>10.1f} {t_pk / t_fk:>9.1f} | {ns(t_rtb):>10.1f} {t_rtb / t_fk:>9.1f}"
+            )
+
+    # Parameters that carry grad or batch dimensions take the general path.
+    B = 100_000
+    q = (lim[:, 0] + torch.rand(B, robot.n, dtype=torch.float64) * (lim[:, 1] - lim[:, 0])).float()
+    base = median_time(lambda: robot.fk(q), repeats)
+    d_grad = robot.replace(d=robot.d.float().requires_grad_())
+    d_batch = robot.replace(d=robot.d.float().expand(B, robot.n).clone())
+    t_grad = median_time(lambda: d_grad.fk(q), repeats)
+    t_batch = median_time(lambda: d_batch.fk(q), repeats)
+    print(
+        f"\nbatch {B:,} float32: parameters with requires_grad {t_grad / base:.2f}x, "
+        f"batched (B, n) parameters {t_batch / base:.2f}x the time of plain-number parameters"
+    )
+
+
+if __name__ == "__main__":
+    main()
