@@ -5,6 +5,8 @@ Value checks (NaN, Inf) are skipped under ``torch.compile`` and when ``check=Fal
 
 from __future__ import annotations
 
+import math
+
 import torch
 
 from .errors import InputDTypeError, InputShapeError, InputValueError
@@ -60,8 +62,8 @@ def check_finite(t: torch.Tensor, name: str) -> None:
         return
     if t.numel() == 0:
         return
-    lo, hi = torch.aminmax(t)  # one pass; NaN propagates into both
-    if not bool(torch.isfinite(lo) & torch.isfinite(hi)):
+    lo, hi = torch.aminmax(t.detach())  # one pass; NaN propagates into both
+    if not (math.isfinite(lo.item()) and math.isfinite(hi.item())):
         raise InputValueError(f"{name}: expected finite values, found NaN or Inf")
 
 

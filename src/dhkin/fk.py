@@ -157,22 +157,24 @@ class Chain:
             self._affine = self._affine_np(links)
 
     def _affine_np(self, links: Sequence[Link]) -> tuple[np.ndarray, ...]:
-        """K, P, Q, D (n, 3, 4) and the revolute angle constants (n,)."""
-        K, P, Q, D = (np.zeros((self.n, 3, 4)) for _ in range(4))
-        th0 = np.zeros(self.n)
+        """K, P, Q, D (n, 4, 4) and the revolute angle constants (n, 1, 1)."""
+        K, P, Q, D = (np.zeros((self.n, 4, 4)) for _ in range(4))
+        K[:, 3, 3] = 1.0
+        th0 = np.zeros((self.n, 1, 1))
         for i, link in enumerate(links):
             theta, d, a, alpha, off = (
                 float(getattr(link, f)) for f in ("theta", "d", "a", "alpha", "offset")
             )
             if link.revolute:
                 th0[i] = theta + off
-                K[i] = _link_np(self.modified, 0.0, 0.0, d, a, alpha)
-                P[i] = _link_np(self.modified, 1.0, 0.0, d, a, alpha) - K[i]
-                Q[i] = _link_np(self.modified, 0.0, 1.0, d, a, alpha) - K[i]
+                K[i, :3] = _link_np(self.modified, 0.0, 0.0, d, a, alpha)
+                P[i, :3] = _link_np(self.modified, 1.0, 0.0, d, a, alpha) - K[i, :3]
+                Q[i, :3] = _link_np(self.modified, 0.0, 1.0, d, a, alpha) - K[i, :3]
             else:
                 ct, st = _cs(theta)
-                K[i] = _link_np(self.modified, ct, st, d + off, a, alpha)
-                D[i] = _link_np(self.modified, ct, st, d + off + 1.0, a, alpha) - K[i]
+                K[i, :3] = _link_np(self.modified, ct, st, d + off, a, alpha)
+                D[i, :3] = _link_np(self.modified, ct, st, d + off + 1.0, a, alpha) - K[i, :3]
+        self._th0_zero = not th0.any()
         return K, P, Q, D, th0
 
     # ---------------------------------------------------------------------------------
@@ -189,8 +191,7 @@ class Chain:
             hit = (*(tt(base[:3, j : j + 1]) for j in range(4)), tt(0.0), tt(1.0))
             if self.constant:
                 tool = self.tool_c if self.tool_c is not None else np.eye(4)
-                hit += (*(tt(m) for m in self._affine), tt(np.array([0.0, 0.0, 0.0, 1.0])))
-                hit += (tt(base), tt(tool))
+                hit += (*(tt(m) for m in self._affine), tt(base), tt(tool))
             self._cache[key] = hit
         return hit
 
@@ -270,28 +271,35 @@ class Chain:
     def _frames_small(self, q: torch.Tensor, all_frames: bool) -> torch.Tensor:
         """Matrix path for (B, n) q with constant parameters: (B, 4, 4) or (B, n + 1, 4, 4)."""
         c = self._consts(q)
-        K, Pm, Qm, D, th0, bottom, base, tool = c[6:]
-        B = q.shape[0]
+        K, Pm, Qm, D, th0, base, tool = c[6:]
+        B, n = q.shape
+        q4 = q.view(B, n, 1, 1)
         A = K
         if any(self.revolute):
-            th = q + th0
-            A = torch.addcmul(A, th.cos()[..., None, None], Pm)
-            A = torch.addcmul(A, th.sin()[..., None, None], Qm)
+            th = q4 if self._th0_zero else q4 + th0
+            A = torch.addcmul(torch.addcmul(A, th.cos(), Pm), th.sin(), Qm)
         if not all(self.revolute):
-            A = torch.addcmul(A, q[..., None, None], D)
-        A = torch.cat((A, bottom.expand(B, self.n, 1, 4)), dim=-2)
-        T = A[:, 0] if self.base_c is None else torch.matmul(base, A[:, 0])
+            A = torch.addcmul(A, q4, D)
+        if B == 1:  # 2-D products are the cheapest kernels at batch 1
+            mats = A.view(n, 4, 4).unbind(0)
+            mul = torch.mm
+            base, tool = base, tool
+        else:
+            mats = A.unbind(1)
+            mul = torch.bmm
+            base, tool = base.expand(B, 4, 4), tool.expand(B, 4, 4)
+        T = mats[0] if self.base_c is None else mul(base, mats[0])
         if all_frames:
-            frames = [base.expand(B, 4, 4), T]
-            for i in range(1, self.n):
-                T = torch.bmm(T, A[:, i])
+            frames = [base, T]
+            for i in range(1, n):
+                T = mul(T, mats[i])
                 frames.append(T)
-            return torch.stack(frames, dim=1)
-        for i in range(1, self.n):
-            T = torch.bmm(T, A[:, i])
+            return torch.stack(frames, dim=-3).view(B, n + 1, 4, 4)
+        for i in range(1, n):
+            T = mul(T, mats[i])
         if self.tool_c is not None:
-            T = torch.matmul(T, tool)
-        return T
+            T = mul(T, tool)
+        return T.view(B, 4, 4)
 
 
 def _flat(p: torch.Tensor, batch: torch.Size, B: int, like: torch.Tensor) -> torch.Tensor:
