@@ -18,6 +18,8 @@ from .links import Link as Link
 from .links import Param as Param
 from .links import Prismatic as Prismatic
 from .links import Revolute as Revolute
+from .robots import list_robots as list_robots
+from .robots import load_robot as load_robot
 from .rotation import EULER_SEQUENCES as EULER_SEQUENCES
 from .rotation import axis_angle_to_matrix as axis_angle_to_matrix
 from .rotation import direction_cosines as direction_cosines
@@ -91,6 +93,8 @@ __all__ = [
     "ik",
     "is_rotation",
     "is_transform",
+    "list_robots",
+    "load_robot",
     "make_transform",
     "matrix_to_axis_angle",
     "matrix_to_euler",

@@ -260,7 +260,12 @@ class DHRobot:
             Tool poses in the world frame, (..., 4, 4), dtype and device of q. The batch is the
             broadcast of q's leading dimensions and those of batched parameters.
         """
-        return self._chain.frames(self._check_q(q, check=check), all_frames=False)
+        qc = self._check_q(q, check=check)
+        if self._chain.constant and qc.requires_grad and torch.is_grad_enabled():
+            from ._fk_autograd import fk_closed_form_grad
+
+            return fk_closed_form_grad(self, qc)
+        return self._chain.frames(qc, all_frames=False)
 
     def fk_all(self, q: torch.Tensor, *, check: bool = True) -> torch.Tensor:
         """Forward kinematics of every link frame.

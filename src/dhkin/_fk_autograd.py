@@ -1,0 +1,62 @@
+"""Joint-space gradient of the tool pose in closed form, for robots with constant parameters.
+
+The vector-Jacobian product of FK is the transposed geometric Jacobian applied to the pose
+gradient: for ``T = [[R, p], [0, 1]]`` and an upstream gradient ``G = dL/dT``,
+
+``dL/dq = Jᵀ (G_p, w)``, with ``w = (N₂₃ − N₃₂, N₃₁ − N₁₃, N₁₂ − N₂₁)`` and ``N = R G_Rᵀ``,
+
+because a revolute joint moves the pose by ``dR = [z]× R dq``, ``dp = z × (p − o) dq``, and
+``tr(N [z]×) = z · w``. A prismatic joint gives ``dp = z dq`` (its J column is ``(z, 0)``). The
+backward pass is therefore one Jacobian evaluation instead of replaying ~40 elementwise kernels,
+and it is itself differentiable (double backward works), since the Jacobian is.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import torch
+
+if TYPE_CHECKING:
+    from .dh import DHRobot
+
+__all__ = ["fk_closed_form_grad"]
+
+
+class _FK(torch.autograd.Function):
+    @staticmethod
+    def forward(ctx: Any, q: torch.Tensor, robot: DHRobot) -> torch.Tensor:
+        with torch.no_grad():
+            T = robot._chain.frames(q, all_frames=False)
+        ctx.robot = robot
+        ctx.save_for_backward(q, T)
+        return T
+
+    @staticmethod
+    def backward(ctx: Any, G: torch.Tensor) -> tuple[torch.Tensor, None]:
+        q, T = ctx.saved_tensors
+        from .jacobian import jacobian
+
+        J = jacobian(ctx.robot, q, check=False)  # (..., 6, n)
+        N = T[..., :3, :3] @ G[..., :3, :3].transpose(-1, -2)
+        w = torch.stack(
+            (N[..., 1, 2] - N[..., 2, 1], N[..., 2, 0] - N[..., 0, 2], N[..., 0, 1] - N[..., 1, 0]),
+            dim=-1,
+        )
+        g = torch.cat((G[..., :3, 3], w), dim=-1)  # (..., 6)
+        return (g.unsqueeze(-2) @ J).squeeze(-2), None
+
+
+def fk_closed_form_grad(robot: DHRobot, q: torch.Tensor) -> torch.Tensor:
+    """Tool pose ``robot.fk(q)`` whose gradient in q comes from the geometric Jacobian.
+
+    Args:
+        robot: A robot whose parameters, base and tool are constants.
+        q: Joint values, (..., n), requiring grad.
+
+    Returns:
+        (..., 4, 4) tool poses.
+    """
+    out = _FK.apply(q, robot)
+    assert isinstance(out, torch.Tensor)
+    return out
