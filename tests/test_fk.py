@@ -305,6 +305,12 @@ def test_error_bad_link_fields() -> None:
         dhkin.Revolute(d=math.nan)
     with pytest.raises(dhkin.DHKinError, match="base"):
         dhkin.DHRobot([dhkin.Revolute()], base=torch.zeros(3, 3))
+    with pytest.raises(dhkin.DHKinError, match="tool: expected a rotation"):
+        dhkin.DHRobot([dhkin.Revolute()], tool=torch.diag(torch.tensor([2.0, 1.0, 1.0, 1.0])))
+    with pytest.raises(dhkin.DHKinError, match="joint names must be unique"):
+        dhkin.DHRobot([dhkin.Revolute(name="j"), dhkin.Revolute(name="j")])
+    with pytest.raises(dhkin.DHKinError, match="configs"):
+        dhkin.DHRobot([dhkin.Revolute()], configs={"bad": [math.nan]})
 
 
 def test_errors_are_value_errors() -> None:

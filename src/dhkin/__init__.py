@@ -5,6 +5,7 @@ course, batched over any leading shape and differentiable in the joints and the 
 """
 
 from . import ik as ik
+from . import urdf as urdf
 from .dh import Convention as Convention
 from .dh import DHRobot as DHRobot
 from .errors import DHKinError as DHKinError
@@ -127,5 +128,6 @@ __all__ = [
     "trotx",
     "troty",
     "trotz",
+    "urdf",
     "vee",
 ]

@@ -42,6 +42,14 @@ def _as_transform(T: object, name: str) -> torch.Tensor | None:
         raise RobotTableError(
             f"{name}: expected a homogeneous transform with last row [0, 0, 0, 1]"
         )
+    R = t[..., :3, :3].double()
+    eye = torch.eye(3, dtype=torch.float64, device=t.device)
+    tol = 1e-6 if t.dtype == torch.float64 else 1e-4
+    orthonormal = torch.allclose(R.transpose(-1, -2) @ R, eye.expand_as(R), atol=tol)
+    if not (orthonormal and bool((torch.det(R) > 0).all())):
+        raise RobotTableError(
+            f"{name}: expected a rotation (orthonormal, det +1) in the top-left 3x3"
+        )
     return t
 
 
@@ -86,12 +94,18 @@ class DHRobot:
             raise RobotTableError(
                 f"convention: expected 'standard' or 'modified', got {self.convention!r}"
             )
+        names = [link.name for link in links if link.name is not None]
+        dup = sorted({x for x in names if names.count(x) > 1})
+        if dup:
+            raise RobotTableError(f"links: joint names must be unique, repeated: {dup}")
         object.__setattr__(self, "links", links)
         object.__setattr__(self, "base", _as_transform(self.base, "base"))
         object.__setattr__(self, "tool", _as_transform(self.tool, "tool"))
         configs: dict[str, tuple[float, ...]] = {}
         for key, values in dict(self.configs).items():
             vals = tuple(float(v) for v in values)
+            if not all(math.isfinite(v) for v in vals):
+                raise RobotTableError(f"configs[{key!r}]: expected finite joint values, got {vals}")
             if len(vals) != len(links):
                 raise RobotTableError(
                     f"configs[{key!r}]: expected {len(links)} joint values, got {len(vals)}"

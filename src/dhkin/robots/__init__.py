@@ -28,7 +28,8 @@ Table format (read with ``yaml.safe_load``; every key is checked, unknown keys a
       qz: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 
 Every link key except ``name`` is required (write ``null`` for "none"), so a table states its
-continuous joints and missing limits on purpose.
+continuous joints and missing limits on purpose. Configurations are not checked against the
+limits (Robotics Toolbox's Panda ``qz``, kept in ``panda``, lies outside joint 4's range).
 
 Units. ``units`` applies to the whole file and everything is converted on load:
 
