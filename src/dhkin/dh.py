@@ -364,11 +364,18 @@ class DHRobot:
 
         return to_urdf(self)
 
-    def to_pk(self) -> pytorch_kinematics.SerialChain:
-        """A pytorch-kinematics ``SerialChain`` of this robot (see :func:`dhkin.urdf.to_pk`)."""
+    def to_pk(
+        self, *, dtype: torch.dtype | None = None, device: torch.device | str | None = None
+    ) -> pytorch_kinematics.SerialChain:
+        """A pytorch-kinematics ``SerialChain`` of this robot (see :func:`dhkin.urdf.to_pk`).
+
+        Args:
+            dtype: dtype of the chain (pytorch-kinematics' default, float32, if None).
+            device: Device of the chain.
+        """
         from .urdf import to_pk
 
-        return to_pk(self)
+        return to_pk(self, dtype=dtype, device=device)
 
     def __repr__(self) -> str:
         kinds = "".join("R" if r else "P" for r in self.revolute)
