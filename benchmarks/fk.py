@@ -42,6 +42,11 @@ def median_time(fn: Callable[[], object], repeats: int, min_time: float = 0.05) 
     return statistics.median(samples)
 
 
+def ns(seconds: float, batch: int) -> float:
+    """Nanoseconds per configuration."""
+    return seconds / batch * 1e9
+
+
 def numba_floor() -> Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], None]:
     """The fused CPU floor: standard D-H FK, parallel over the batch, no allocation inside."""
     import numba
@@ -110,7 +115,7 @@ def numba_floor() -> Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, n
     return fk_floor  # type: ignore[no-any-return]
 
 
-def main() -> None:  # noqa: D103
+def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="fewer repeats")
     args = parser.parse_args()
@@ -161,12 +166,11 @@ def main() -> None:  # noqa: D103
             k = min(B, 200)
             qk = q[:k].double().numpy()
             t_rtb = median_time(lambda qk=qk: [rtb_robot.fkine(v) for v in qk], 3) / k * B
-            ns = lambda t: t / B * 1e9  # noqa: E731
             rows.append((B, dtype, t_fk, t_bwd, t_nb, t_pk, t_rtb))
             print(
-                f"{B:>7} {str(dtype)[6:]:>7} | {ns(t_fk):>10.1f} {ns(t_bwd):>10.1f} "
-                f"{t_bwd / t_fk:>6.2f} | {ns(t_nb):>9.1f} {t_fk / t_nb:>11.2f} | "
-                f"{ns(t_pk):>10.1f} {t_pk / t_fk:>9.1f} | {ns(t_rtb):>10.1f} {t_rtb / t_fk:>9.1f}"
+                f"{B:>7} {str(dtype)[6:]:>7} | {ns(t_fk, B):>10.1f} {ns(t_bwd, B):>10.1f} "
+                f"{t_bwd / t_fk:>6.2f} | {ns(t_nb, B):>9.1f} {t_fk / t_nb:>11.2f} | "
+                f"{ns(t_pk, B):>10.1f} {t_pk / t_fk:>9.1f} | {ns(t_rtb, B):>10.1f} {t_rtb / t_fk:>9.1f}"
             )
 
     # Parameters that carry grad or batch dimensions take the general path.

@@ -17,9 +17,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     parser = argparse.ArgumentParser(prog="dhkin", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
-    demo = sub.add_parser("demo", help="PUMA 560 FK at its named configurations, and a timed batch")
+    demo = sub.add_parser("demo", help="PUMA 560 FK at its named configurations and a timed batch")
     demo.add_argument("--robot", default="puma560", help="built-in name or YAML path")
-    demo.add_argument("--batch", type=int, default=100_000, help="configurations in the timed batch")
+    demo.add_argument(
+        "--batch", type=int, default=100_000, help="configurations in the timed batch"
+    )
     args = parser.parse_args(argv)
     if args.command == "demo":
         from .demo import run

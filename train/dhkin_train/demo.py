@@ -1,5 +1,8 @@
-"""The main job's demo: PUMA 560 forward kinematics at its named configurations, and the time of
-one batch of 100,000 configurations."""
+"""The main job's demo.
+
+PUMA 560 forward kinematics at its named configurations, and the time of one batch of 100,000
+configurations.
+"""
 
 from __future__ import annotations
 
