@@ -170,7 +170,8 @@ def main() -> None:
             print(
                 f"{B:>7} {str(dtype)[6:]:>7} | {ns(t_fk, B):>10.1f} {ns(t_bwd, B):>10.1f} "
                 f"{t_bwd / t_fk:>6.2f} | {ns(t_nb, B):>9.1f} {t_fk / t_nb:>11.2f} | "
-                f"{ns(t_pk, B):>10.1f} {t_pk / t_fk:>9.1f} | {ns(t_rtb, B):>10.1f} {t_rtb / t_fk:>9.1f}"
+                f"{ns(t_pk, B):>10.1f} {t_pk / t_fk:>9.1f} | "
+                f"{ns(t_rtb, B):>10.1f} {t_rtb / t_fk:>9.1f}"
             )
 
     # Parameters that carry grad or batch dimensions take the general path.
