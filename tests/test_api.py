@@ -6,7 +6,7 @@ import importlib
 
 import pytest
 
-PACKAGES = ["dhkin", "dhkin.ik", "dhkin_envs", "dhkin_train"]
+PACKAGES = ["dhkin", "dhkin.ik", "dhkin.trajectory", "dhkin.planning", "dhkin_envs", "dhkin_train"]
 
 
 @pytest.mark.parametrize("name", PACKAGES)

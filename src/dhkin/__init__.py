@@ -5,6 +5,7 @@ course, batched over any leading shape and differentiable in the joints and the 
 """
 
 from . import ik as ik
+from . import trajectory as trajectory
 from . import urdf as urdf
 from .dh import Convention as Convention
 from .dh import DHRobot as DHRobot
@@ -92,6 +93,7 @@ __all__ = [
     "from_homogeneous",
     "geodesic_angle",
     "ik",
+    "trajectory",
     "is_rotation",
     "is_transform",
     "list_robots",

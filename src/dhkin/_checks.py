@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import torch
 
 from .errors import InputDTypeError, InputShapeError, InputValueError
@@ -37,15 +38,20 @@ def as_float_tensor(
     if isinstance(x, torch.Tensor):
         t = x
     else:
+        if isinstance(x, np.ndarray) and x.dtype.kind != "f":
+            raise InputDTypeError(
+                f"{name}: expected a floating-point array (float32 or float64), got {x.dtype}"
+            )
         try:
-            t = torch.as_tensor(x)
+            if like is not None:  # straight to like's dtype: no detour through float32
+                t = torch.as_tensor(x, dtype=like.dtype, device=like.device)
+            else:
+                t = torch.as_tensor(x)
         except (TypeError, ValueError, RuntimeError) as exc:
             raise InputDTypeError(
                 f"{name}: expected a numeric array, got {type(x).__name__}"
             ) from exc
-        if like is not None:
-            t = t.to(dtype=like.dtype, device=like.device)
-        elif not t.is_floating_point():
+        if not t.is_floating_point():
             t = t.to(torch.get_default_dtype())
     if not t.is_floating_point():
         raise InputDTypeError(

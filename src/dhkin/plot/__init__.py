@@ -1,0 +1,1 @@
+"""Pictures of robots, trajectories and results (matplotlib, imported lazily inside functions)."""

@@ -1,0 +1,435 @@
+"""From a Cartesian trajectory to joint space: per-point IK, or resolved-rate tracking.
+
+- :func:`ik_path` solves IK at every sample. Numerically (:func:`dhkin.ik.solve`), each point is
+  warm-started from the last reached one, which keeps the arm on one IK branch; in closed form
+  (:func:`dhkin.ik.analytic`), the branch index of the first point is kept along the path.
+- :func:`resolved_rate` integrates ``q̇ = J⁺ (v_d + K e)`` (damped least squares) from a start
+  configuration: the Jacobian alternative to per-point IK.
+
+Both return a :class:`~dhkin.trajectory.JointPathResult` that reports, per sample, where the path
+leaves the workspace or the joint limits (``reached`` False), crosses a singularity (``singular``:
+the smallest singular value of the task Jacobian below ``singular_tol``) or jumps (``jump``: a
+joint step the joint velocity does not explain, such as a branch switch). Nothing is hidden.
+
+Joint velocities are the task part ``J⁺ v_d`` plus, for redundant arms, the null-space part of
+the finite-difference velocity of the solved ``q``; accelerations likewise with
+``J⁺ (a_d - J̇ q̇)``. The pseudo-inverse is damped only near singularities (the damping rises as
+the smallest singular value falls below ``singular_tol``), so it is exact elsewhere.
+Joint limits are respected and never wrapped; continuous joints are unwrapped along the path.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any, Literal
+
+import torch
+
+from ..errors import InputShapeError, InputValueError
+from ..rotation import geodesic_angle, matrix_to_rotvec
+from ._types import CartesianTrajectory, JointPathResult, Trajectory
+
+if TYPE_CHECKING:
+    from ..dh import DHRobot
+
+__all__ = ["ik_path", "resolved_rate"]
+
+Tensor = torch.Tensor
+
+
+# ------------------------------------------------------------------------------------ helpers
+
+
+def _dls_solve(
+    J: Tensor, b: Tensor, singular_tol: float, damping: float
+) -> tuple[Tensor, Tensor, Tensor]:
+    """Damped pseudo-inverse solve ``J⁺ b`` with damping only near singularities.
+
+    ``λ² = (1 - (σ_min / ε)²) λ_max²`` where ``σ_min < ε``, else 0 (Nakamura and Hanafusa;
+    Chiaverini). Returns ``(x, J⁺ J, singular values)``.
+    """
+    U, S, Vh = torch.linalg.svd(J, full_matrices=False)
+    smin = S[..., -1:]
+    ratio = torch.clamp(smin / singular_tol, max=1.0)
+    lam2 = (1.0 - ratio * ratio) * damping * damping
+    inv = S / (S * S + lam2).clamp_min(torch.finfo(S.dtype).tiny)
+    coeff = inv * (U.transpose(-1, -2) @ b.unsqueeze(-1)).squeeze(-1)
+    x = (Vh.transpose(-1, -2) @ coeff.unsqueeze(-1)).squeeze(-1)
+    proj = Vh.transpose(-1, -2) @ ((inv * S).unsqueeze(-1) * Vh)
+    return x, proj, S
+
+
+def _task_rows(position_only: bool) -> int:
+    return 3 if position_only else 6
+
+
+def _pose_errors(robot: DHRobot, q: Tensor, goal: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+    """Tool poses of ``q`` and their position (m) and rotation (rad) errors to ``goal``."""
+    T = robot.fk(q, check=False)
+    pos = torch.linalg.vector_norm(T[..., :3, 3] - goal[..., :3, 3], dim=-1)
+    rot = geodesic_angle(T[..., :3, :3], goal[..., :3, :3], check=False)
+    return T, pos, rot
+
+
+def _fd(x: Tensor, t: Tensor) -> Tensor:
+    """Second-order finite-difference derivative along the time axis (-2) of ``x`` (..., T, n)."""
+    if bool((t[1:] <= t[:-1]).any()):
+        return torch.zeros_like(x)
+    return torch.gradient(x, spacing=(t,), dim=-2)[0]
+
+
+def _unwrap(q: Tensor, continuous: Tensor) -> Tensor:
+    """Remove 2π jumps between consecutive samples of continuous revolute joints."""
+    if not bool(continuous.any()):
+        return q
+    d = q[..., 1:, :] - q[..., :-1, :]
+    dw = torch.remainder(d + math.pi, 2.0 * math.pi) - math.pi
+    un = torch.cat((q[..., :1, :], q[..., :1, :] + torch.cumsum(dw, dim=-2)), dim=-2)
+    return torch.where(continuous, un, q)
+
+
+def _rates(
+    robot: DHRobot,
+    q: Tensor,
+    target: CartesianTrajectory,
+    position_only: bool,
+    singular_tol: float,
+    damping: float,
+) -> tuple[Tensor, Tensor, Tensor]:
+    """Joint velocities, accelerations and the task Jacobian's singular values along ``q``."""
+    r = _task_rows(position_only)
+    J = robot.jacobian(q, check=False)[..., :r, :]
+    xi = target.twist[..., :r].to(q.dtype)
+    al = target.accel[..., :r].to(q.dtype)
+    qd_task, proj, S = _dls_solve(J, xi, singular_tol, damping)
+    eye = torch.eye(q.shape[-1], dtype=q.dtype, device=q.device)
+    null = eye - proj
+    qd_fd = _fd(q, target.t.to(q.dtype))
+    qd = qd_task + (null @ qd_fd.unsqueeze(-1)).squeeze(-1)
+    # J̇ q̇ as the directional derivative of J along q̇, by central differences
+    scale = qd.abs().amax(dim=-1, keepdim=True).clamp_min(1.0)
+    h = (torch.finfo(q.dtype).eps ** (1.0 / 3.0)) / scale
+    Jp = robot.jacobian(q + h * qd, check=False)[..., :r, :]
+    Jm = robot.jacobian(q - h * qd, check=False)[..., :r, :]
+    jdot_qd = (((Jp - Jm) @ qd.unsqueeze(-1)).squeeze(-1)) / (2.0 * h)
+    qdd_task, _, _ = _dls_solve(J, al - jdot_qd, singular_tol, damping)
+    qdd_fd = _fd(qd, target.t.to(q.dtype))
+    qdd = qdd_task + (null @ qdd_fd.unsqueeze(-1)).squeeze(-1)
+    return qd, qdd, S
+
+
+def _jumps(q: Tensor, qd: Tensor, t: Tensor, jump_tol: float) -> Tensor:
+    """Samples entered by a joint step that the trapezoid rule on ``qd`` does not explain."""
+    dt = (t[1:] - t[:-1]).unsqueeze(-1)
+    step = q[..., 1:, :] - q[..., :-1, :]
+    pred = 0.5 * (qd[..., 1:, :] + qd[..., :-1, :]) * dt
+    bad = (step - pred).abs().amax(dim=-1) > jump_tol
+    return torch.cat((torch.zeros_like(bad[..., :1]), bad), dim=-1)
+
+
+def _result(
+    robot: DHRobot,
+    q: Tensor,
+    reached: Tensor,
+    target: CartesianTrajectory,
+    position_only: bool,
+    singular_tol: float,
+    damping: float,
+    jump_tol: float,
+    branch: Tensor | None = None,
+    qd: Tensor | None = None,
+    qdd: Tensor | None = None,
+) -> JointPathResult:
+    goal = target.pose.to(q.dtype)
+    _, pos_err, rot_err = _pose_errors(robot, q, goal)
+    qd_j, qdd_j, S = _rates(robot, q, target, position_only, singular_tol, damping)
+    qd = qd_j if qd is None else qd
+    qdd = qdd_j if qdd is None else qdd
+    t = target.t.to(q.dtype)
+    traj = Trajectory(
+        t=t, q=q, qd=qd, qdd=qdd, duration=target.duration.to(q.dtype).expand(q.shape[:-2])
+    )
+    return JointPathResult(
+        trajectory=traj,
+        reached=reached,
+        singular=S[..., -1] < singular_tol,
+        jump=_jumps(q, qd, t, jump_tol),
+        pos_err=pos_err,
+        rot_err=rot_err,
+        sigma_min=S[..., -1],
+        manipulability=S.prod(dim=-1),
+        branch=branch,
+    )
+
+
+def _check_target(target: object) -> CartesianTrajectory:
+    if not isinstance(target, CartesianTrajectory):
+        raise InputValueError(
+            "target: expected a dhkin.trajectory.CartesianTrajectory (time a path with "
+            f"cartesian_trajectory), got {type(target).__name__}"
+        )
+    return target
+
+
+def _check_q0(robot: DHRobot, q0: object, like: Tensor) -> Tensor:
+    q = robot._check_q(
+        q0 if isinstance(q0, torch.Tensor) else torch.as_tensor(q0, dtype=like.dtype)
+    )
+    return q.to(like.dtype)
+
+
+# ------------------------------------------------------------------------------------ IK path
+
+
+def ik_path(
+    robot: DHRobot,
+    target: CartesianTrajectory,
+    *,
+    q0: Tensor | None = None,
+    method: Literal["numeric", "analytic"] = "numeric",
+    branch: int | None = None,
+    position_only: bool = False,
+    singular_tol: float = 1e-2,
+    damping: float = 0.05,
+    jump_tol: float = 0.1,
+    **solve_kwargs: Any,
+) -> JointPathResult:
+    """Convert a Cartesian trajectory to joint space by IK at every sample, on one branch.
+
+    Args:
+        robot: The robot.
+        target: The tool trajectory, poses (..., T, 4, 4) in the world frame of ``robot.fk``.
+        q0: Configuration near the start, (..., n): the numeric warm start of the first point,
+            or, in closed form, the choice of branch (the valid branch nearest to it).
+        method: ``"numeric"`` (:func:`dhkin.ik.solve`, any robot; each point warm-started from
+            the last reached one) or ``"analytic"`` (:func:`dhkin.ik.analytic`, robots with a
+            closed form; the branch of the first point is kept).
+        branch: Closed form only: the branch index to keep (see ``IKSolutions.branch``);
+            default the one nearest ``q0``, or the first valid branch at the first reachable
+            point.
+        position_only: Track the tool position only (orientation free), e.g. for a planar 2R.
+        singular_tol: Threshold on the smallest singular value of the task Jacobian below which
+            a sample is ``singular`` (and the pseudo-inverse is damped).
+        damping: Largest damping ``λ_max`` of the pseudo-inverse at a singularity.
+        jump_tol: Largest unexplained joint step (rad or m) between samples before it is
+            reported as a ``jump``.
+        **solve_kwargs: Passed to :func:`dhkin.ik.solve` (``pos_tol``, ``rot_tol``,
+            ``max_iters``, ``generator``, ...) or :func:`dhkin.ik.analytic` (``tol``).
+
+    Returns:
+        A :class:`~dhkin.trajectory.JointPathResult`: the joint trajectory (..., T, n), and
+        per sample ``reached`` (the solver's success, or the kept branch's validity),
+        ``singular``, ``jump``, errors and ``branch`` (closed form). ``q`` at an unreached
+        sample is the solver's best effort (numeric) or the nearest reached value (closed form).
+    """
+    tgt = _check_target(target)
+    if method == "numeric":
+        return _ik_numeric(
+            robot, tgt, q0, position_only, singular_tol, damping, jump_tol, solve_kwargs
+        )
+    if method == "analytic":
+        return _ik_analytic(
+            robot, tgt, q0, branch, position_only, singular_tol, damping, jump_tol, solve_kwargs
+        )
+    raise InputValueError(f"method: expected 'numeric' or 'analytic', got {method!r}")
+
+
+def _ik_numeric(
+    robot: DHRobot,
+    target: CartesianTrajectory,
+    q0: object,
+    position_only: bool,
+    singular_tol: float,
+    damping: float,
+    jump_tol: float,
+    kwargs: dict[str, Any],
+) -> JointPathResult:
+    from ..ik.numeric import solve
+
+    poses = target.pose
+    prev = None if q0 is None else _check_q0(robot, q0, poses)
+    qs: list[Tensor] = []
+    ok: list[Tensor] = []
+    for k in range(poses.shape[-3]):
+        goal = poses[..., k, :, :]
+        if position_only:
+            res = solve(robot, position=goal[..., :3, 3], q0=prev, **kwargs)
+        else:
+            res = solve(robot, goal, q0=prev, **kwargs)
+        qs.append(res.q)
+        ok.append(res.success)
+        prev = res.q if prev is None else torch.where(res.success.unsqueeze(-1), res.q, prev)
+    q = _unwrap(torch.stack(qs, dim=-2), _continuous(robot, poses))
+    reached = torch.stack(ok, dim=-1)
+    return _result(robot, q, reached, target, position_only, singular_tol, damping, jump_tol)
+
+
+def _continuous(robot: DHRobot, like: Tensor) -> Tensor:
+    lim = robot.qlim
+    cont = [
+        bool(rev and math.isinf(lim[i, 0]) and math.isinf(lim[i, 1]))
+        for i, rev in enumerate(robot.revolute)
+    ]
+    return torch.tensor(cont, device=like.device)
+
+
+def _fill(q: Tensor, ok: Tensor) -> Tensor:
+    """Replace samples where ``ok`` is False by the last reached one (the first reached before)."""
+    T = q.shape[-2]
+    ar = torch.arange(T, device=q.device).expand_as(ok)
+    last = torch.where(ok, ar, torch.full_like(ar, -1)).cummax(dim=-1).values
+    first = torch.where(ok, ar, torch.full_like(ar, T)).flip(-1).cummin(dim=-1).values.flip(-1)
+    idx = torch.where(last >= 0, last, first).clamp(0, T - 1)
+    filled = torch.take_along_dim(q, idx.unsqueeze(-1).expand_as(q), dim=-2)
+    return torch.nan_to_num(filled, nan=0.0)
+
+
+def _ik_analytic(
+    robot: DHRobot,
+    target: CartesianTrajectory,
+    q0: object,
+    branch: int | None,
+    position_only: bool,
+    singular_tol: float,
+    damping: float,
+    jump_tol: float,
+    kwargs: dict[str, Any],
+) -> JointPathResult:
+    from ..ik.analytic import analytic
+
+    poses = target.pose
+    if position_only:
+        sols = analytic(robot, position=poses[..., :3, 3], **kwargs)
+    else:
+        sols = analytic(robot, poses, **kwargs)
+    qa, valid = sols.q, sols.valid  # (..., T, k, n), (..., T, k)
+    k = valid.shape[-1]
+    if branch is not None:
+        if not 0 <= branch < k:
+            raise InputValueError(f"branch: expected an index in [0, {k}), got {branch}")
+        b = torch.full(valid.shape[:-2], branch, dtype=torch.long, device=valid.device)
+    else:
+        any_valid = valid.any(dim=-1)  # (..., T)
+        first = torch.argmax(any_valid.to(torch.int8), dim=-1)  # first reachable sample
+        v0 = torch.take_along_dim(valid, first[..., None, None].expand(*first.shape, 1, k), dim=-2)
+        v0 = v0.squeeze(-2)  # (..., k)
+        if q0 is None:
+            b = torch.argmax(v0.to(torch.int8), dim=-1)
+        else:
+            qq = _check_q0(robot, q0, qa)
+            n = qa.shape[-1]
+            idx = first[..., None, None, None].expand(*first.shape, 1, k, n)
+            q_first = torch.take_along_dim(qa, idx, dim=-3).squeeze(-3)  # (..., k, n)
+            dist = torch.linalg.vector_norm(q_first - qq.unsqueeze(-2), dim=-1)
+            dist = torch.where(v0, torch.nan_to_num(dist, nan=math.inf), math.inf)
+            b = torch.argmin(dist, dim=-1)
+    T = qa.shape[-3]
+    n = qa.shape[-1]
+    bi = b[..., None, None, None].expand(*b.shape, T, 1, n)
+    q = torch.take_along_dim(qa, bi, dim=-2).squeeze(-2)  # (..., T, n)
+    reached = torch.take_along_dim(valid, b[..., None, None].expand(*b.shape, T, 1), dim=-1)
+    reached = reached.squeeze(-1)
+    q = _unwrap(_fill(q, reached), _continuous(robot, poses))
+    return _result(robot, q, reached, target, position_only, singular_tol, damping, jump_tol, b)
+
+
+# ------------------------------------------------------------------------------ resolved rate
+
+
+def resolved_rate(
+    robot: DHRobot,
+    target: CartesianTrajectory,
+    q0: Tensor,
+    *,
+    gain: float | None = None,
+    position_only: bool = False,
+    singular_tol: float = 1e-2,
+    damping: float = 0.05,
+    pos_tol: float = 1e-3,
+    rot_tol: float = 1e-2,
+    jump_tol: float = 0.1,
+) -> JointPathResult:
+    """Track a Cartesian trajectory by resolved-rate control: ``q̇ = J⁺ (v_d + K e)``.
+
+    From ``q0``, each step integrates (explicit Euler over the trajectory's own time steps) the
+    joint rate that realises the desired twist ``v_d`` plus a correction ``K e`` of the pose
+    error ``e = (p_d - p, log(R_d Rᵀ))`` in the world frame, through the damped pseudo-inverse
+    of the Jacobian; joints are clamped at their limits (never wrapped).
+
+    Args:
+        robot: The robot.
+        target: The tool trajectory.
+        q0: Start configuration, (..., n); ideally on the path's first pose.
+        gain: Error gain ``K`` in 1/s; default ``1 / Δt`` per step (the error left after a step
+            is then of second order).
+        position_only: Track the position only (the linear rows of the Jacobian).
+        singular_tol: Threshold on the smallest singular value for ``singular`` (and damping).
+        damping: Largest damping ``λ_max`` at a singularity.
+        pos_tol: Position tolerance in m for ``reached``.
+        rot_tol: Rotation tolerance in rad for ``reached`` (ignored for ``position_only``).
+        jump_tol: Largest unexplained joint step before a ``jump`` is reported.
+
+    Returns:
+        A :class:`~dhkin.trajectory.JointPathResult`; ``qd`` is the commanded rate of each step
+        (so ``q[k + 1] = q[k] + Δt qd[k]`` inside the limits) and ``qdd`` its finite-difference
+        derivative; ``reached`` holds where the tracking error is within the tolerances and
+        ``q`` inside the limits.
+    """
+    tgt = _check_target(target)
+    poses = tgt.pose
+    q = _check_q0(robot, q0, poses)
+    if gain is not None and not (math.isfinite(gain) and gain >= 0):
+        raise InputValueError(f"gain: expected a finite gain >= 0 in 1/s, got {gain!r}")
+    r = _task_rows(position_only)
+    t = tgt.t.to(q.dtype)
+    T = poses.shape[-3]
+    if T < 2:
+        raise InputShapeError("target: expected at least 2 samples")
+    lim = robot.qlim.to(dtype=q.dtype, device=q.device)
+    batch = torch.broadcast_shapes(q.shape[:-1], poses.shape[:-3])
+    q = q.expand(*batch, q.shape[-1])
+    qs: list[Tensor] = []
+    qds: list[Tensor] = []
+    with torch.no_grad():
+        for k in range(T):
+            goal = poses[..., k, :, :].to(q.dtype)
+            Tq = robot.fk(q, check=False)
+            e_p = goal[..., :3, 3] - Tq[..., :3, 3]
+            e_w = matrix_to_rotvec(
+                goal[..., :3, :3] @ Tq[..., :3, :3].transpose(-1, -2), check=False
+            )
+            e = torch.cat((e_p, e_w), dim=-1)[..., :r]
+            dt = float(t[k + 1] - t[k]) if k + 1 < T else float(t[k] - t[k - 1])
+            kdt = 1.0 if gain is None else min(gain * dt, 1.0)
+            J = robot.jacobian(q, check=False)[..., :r, :]
+            # feed-forward: the mean of this and the next desired twist (trapezoid rule)
+            nxt = min(k + 1, T - 1)
+            xi = 0.5 * (tgt.twist[..., k, :r] + tgt.twist[..., nxt, :r]).to(q.dtype)
+            if dt > 0:
+                step, _, _ = _dls_solve(J, xi * dt + kdt * e, singular_tol, damping)
+                qd = step / dt
+            else:
+                qd = torch.zeros_like(q)
+            qs.append(q)
+            qds.append(qd)
+            if k + 1 < T:
+                q = torch.clamp(q + dt * qd, lim[:, 0], lim[:, 1])
+    Q = torch.stack(qs, dim=-2)
+    QD = torch.stack(qds, dim=-2)
+    _, pos_err, rot_err = _pose_errors(robot, Q, poses.to(Q.dtype))
+    ok = pos_err <= pos_tol
+    if not position_only:
+        ok = ok & (rot_err <= rot_tol)
+    ok = ok & robot.within_limits(Q)
+    return _result(
+        robot,
+        Q,
+        ok,
+        tgt,
+        position_only,
+        singular_tol,
+        damping,
+        jump_tol,
+        qd=QD,
+        qdd=_fd(QD, t),
+    )
