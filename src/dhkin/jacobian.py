@@ -1,0 +1,197 @@
+"""The geometric Jacobian of a D-H robot's tool point, in closed form.
+
+``J`` maps joint rates to the tool's twist ``(v, w)``: ``v`` the velocity of the origin of
+``fk(q)`` (tool applied) and ``w`` the angular velocity, both in the world frame of ``fk`` (base
+applied), as Robotics Toolbox's ``jacob0``. Joint i's axis is ``z`` of ``fk_all`` frame ``i - 1``
+(standard D-H) or frame ``i`` (modified D-H), through that frame's origin ``p_axis``:
+
+- revolute column: ``(z × (p_tool - p_axis), z)``;
+- prismatic column: ``(z, 0)``.
+
+With ``frame="tool"`` the same twist is expressed in the tool frame (``jacobe``): both halves are
+rotated by ``R_toolᵀ``.
+
+Two evaluation paths give the same result, both differentiable in q and in tensor D-H
+parameters, base and tool:
+
+- code generated once per robot (:mod:`dhkin._soa_jac`) in the structure-of-arrays layout of FK:
+  a forward recursion and cross products for the world frame, a backward recursion from the
+  tool for the tool frame; large no-grad batches run it in cache-sized chunks;
+- at most ``SMALL_BATCH`` configurations of a robot with constant parameters: FK's matrix path
+  for all frames, then one batched cross product (fewest kernels, which dominate at batch 1).
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+from typing import TYPE_CHECKING, Literal
+
+import numpy as np
+import torch
+
+from ._checks import is_compiling
+from ._soa import SoAProgram
+from ._soa_jac import generate_jacobian
+from .errors import InputValueError
+from .fk import Chain, _flat
+
+if TYPE_CHECKING:
+    from .dh import DHRobot
+
+__all__ = ["Frame", "jacobian"]
+
+Frame = Literal["base", "tool"]
+CHUNK = 8192  # configurations per cache-sized block of the no-grad path
+SMALL_BATCH = 128  # at most this many configurations of a constant robot take the matrix path
+
+_programs: weakref.WeakKeyDictionary[Chain, dict[bool, SoAProgram]] = weakref.WeakKeyDictionary()
+
+
+def _program(chain: Chain, tool_frame: bool) -> SoAProgram:
+    progs = _programs.setdefault(chain, {})
+    prog = progs.get(tool_frame)
+    if prog is None:
+        f = chain._fields
+        prog = generate_jacobian(
+            modified=chain.modified,
+            revolute=chain.revolute,
+            theta=f["theta"],
+            d=f["d"],
+            a=f["a"],
+            alpha=f["alpha"],
+            offset=f["offset"],
+            base_entries=chain._base_entries,
+            tool_entries=chain._tool_entries,
+            tool_frame=tool_frame,
+            base_z=_base_z(chain),
+            base_at_origin=chain.base_t is None
+            and (chain.base_c is None or not chain.base_c[:3, 3].any()),
+        )
+        progs[tool_frame] = prog
+    return prog
+
+
+_tool_rows: weakref.WeakKeyDictionary[
+    Chain, dict[tuple[torch.dtype, torch.device], tuple[torch.Tensor, ...]]
+] = weakref.WeakKeyDictionary()
+
+
+def _consts(chain: Chain, like: torch.Tensor) -> tuple[torch.Tensor, ...]:
+    """FK's constants (base columns, 0, 1) and the constant tool's rotation rows, (3, 1) each."""
+    cache = _tool_rows.setdefault(chain, {})
+    key = (like.dtype, like.device)
+    rows = cache.get(key)
+    if rows is None:
+        R = np.eye(3) if chain.tool_c is None else chain.tool_c[:3, :3]
+        rows = tuple(
+            torch.tensor(R[r][:, None], dtype=like.dtype, device=like.device) for r in range(3)
+        )
+        cache[key] = rows
+    return (*chain._consts(like)[:6], *rows)
+
+
+def _base_z(chain: Chain) -> tuple[float, float, float] | None:
+    """The z column of a constant base, or None for a tensor base."""
+    if chain.base_t is not None:
+        return None
+    if chain.base_c is None:
+        return (0.0, 0.0, 1.0)
+    z = chain.base_c[:3, 2]
+    return (float(z[0]), float(z[1]), float(z[2]))
+
+
+def check_frame(frame: object) -> bool:
+    """Validate a ``frame`` argument; return True for ``"tool"``."""
+    if frame not in ("base", "tool"):
+        raise InputValueError(f"frame: expected 'base' or 'tool', got {frame!r}")
+    return frame == "tool"
+
+
+def jacobian(
+    robot: DHRobot, q: torch.Tensor, *, frame: Frame = "base", check: bool = True
+) -> torch.Tensor:
+    """Geometric Jacobian of the tool point.
+
+    Args:
+        robot: The robot.
+        q: Joint values, (..., n) rad or m, float32 or float64.
+        frame: ``"base"``: world frame of ``fk`` (Robotics Toolbox ``jacob0``); ``"tool"``: the
+            tool frame (``jacobe``).
+        check: Check q for NaN and Inf (skipped under ``torch.compile``).
+
+    Returns:
+        (..., 6, n): rows ``(v, w)``, in m/s and rad/s per unit joint rate (rad/s or m/s). The
+        batch is the broadcast of q's leading dimensions and those of batched parameters; dtype
+        and device of q. Differentiable in q and in tensor parameters, base and tool.
+
+    Example:
+        >>> import dhkin, torch
+        >>> arm = dhkin.DHRobot([dhkin.Revolute(a=1.0), dhkin.Revolute(a=1.0)])
+        >>> arm.jacobian(torch.zeros(2))[:2]
+        tensor([[0., 0.],
+                [2., 1.]])
+    """
+    tool_frame = check_frame(frame)
+    q = robot._check_q(q, check=check)
+    chain = robot._chain
+    n = chain.n
+    if chain.constant:
+        batch = q.shape[:-1]
+        B = math.prod(batch)
+        if B <= SMALL_BATCH:
+            return _jacobian_small(chain, q.reshape(B, n), tool_frame).reshape(*batch, 6, n)
+    else:
+        batch = torch.broadcast_shapes(q.shape[:-1], chain.param_batch_shape())
+    B = math.prod(batch)
+    qf = q.expand(*batch, n).reshape(B, n)
+    P = [_flat(t, batch, B, qf) for t in chain.tensors]
+    BT = TT = None
+    if chain.base_t is not None:  # entries as (B,) rows
+        BT = chain.base_t.to(qf).expand(*batch, 4, 4).reshape(B, 4, 4).permute(1, 2, 0)
+    if chain.tool_t is not None:  # entries as (B,) rows or 0-d
+        TT = chain.tool_t.to(qf)
+        if TT.dim() > 2:
+            TT = TT.expand(*batch, 4, 4).reshape(B, 4, 4).permute(1, 2, 0)
+    fn = _program(chain, tool_frame).fn
+    consts = _consts(chain, qf)
+    shape = (*batch, 6, n)
+    grad = torch.is_grad_enabled() and any(
+        t is not None and t.requires_grad for t in (qf, *P, BT, TT)
+    )
+    if B <= CHUNK or grad or is_compiling():
+        return fn(qf.t().contiguous(), P, BT, TT, consts, B).reshape(shape)
+    # Inference on a large batch: chunks that stay in cache, written into one output. The
+    # transcendental kernels run once on the whole batch: torch parallelises them even when
+    # small, and each parallel region is a synchronisation (costly on a loaded machine).
+    out = torch.empty((B, 6 * n), dtype=qf.dtype, device=qf.device)
+    qT = qf.t().contiguous()
+    cq, sq = qT.cos(), qT.sin()
+    for k in range(0, B, CHUNK):
+        m = min(CHUNK, B - k)
+        Pk = [t if t.dim() == 0 else t[k : k + m] for t in P]
+        BTk = None if BT is None else BT[..., k : k + m]
+        TTk = TT if TT is None or TT.dim() == 2 else TT[..., k : k + m]
+        cs = (cq[:, k : k + m], sq[:, k : k + m])
+        fn(qT[:, k : k + m], Pk, BTk, TTk, consts, m, out=out[k : k + m], CS=cs)
+    return out.reshape(shape)
+
+
+def _jacobian_small(chain: Chain, q: torch.Tensor, tool_frame: bool) -> torch.Tensor:
+    """Few batched kernels for (B, n) q and constant parameters: (B, 6, n)."""
+    n = chain.n
+    frames = chain._frames_small(q, True)  # (B, n + 1, 4, 4)
+    axes = frames[:, 1:] if chain.modified else frames[:, :n]
+    z, origin = axes[..., :3, 2], axes[..., :3, 3]  # (B, n, 3)
+    end = frames[:, n]
+    if chain.tool_c is not None:
+        end = torch.matmul(end, chain._consts(q)[-1])
+    v = torch.linalg.cross(z, end[:, None, :3, 3] - origin, dim=-1)
+    w = z
+    if not all(chain.revolute):
+        rev = torch.tensor(chain.revolute, device=q.device)[:, None]
+        v, w = torch.where(rev, v, z), torch.where(rev, z, 0.0)
+    J = torch.stack((v, w), dim=1)  # (B, 2, n, 3)
+    if tool_frame:
+        J = torch.matmul(J, end[:, None, :3, :3])  # rows u^T R = (R^T u)^T
+    return J.permute(0, 1, 3, 2).reshape(q.shape[0], 6, n)
