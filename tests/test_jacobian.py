@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -358,3 +359,13 @@ def test_errors() -> None:
     J = robot.jacobian(torch.full((6,), math.nan), check=False)
     assert J.shape == (6, 6)
     assert issubclass(InputValueError, dhkin.DHKinError)
+
+
+@pytest.mark.parametrize("frame", FRAMES)
+def test_torch_compile_fullgraph_on_a_fresh_robot(frame: Frame) -> None:
+    """Tracing before any eager call (no generated code yet) takes the frames path."""
+    for robot in (random_robot(10, 5), random_robot(11, 5).replace(a=torch.rand(5))):
+        f = torch.compile(partial(robot.jacobian, frame=frame), fullgraph=True, backend="eager")
+        q = torch.rand(2, 150, robot.n, dtype=F64)
+        J = f(q)  # traced first: the eager call below generates the code afterwards
+        torch.testing.assert_close(J, robot.jacobian(q, frame=frame), rtol=0, atol=1e-12)

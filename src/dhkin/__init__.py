@@ -5,6 +5,7 @@ course, batched over any leading shape and differentiable in the joints and the 
 """
 
 from . import ik as ik
+from . import jacobian as jacobian
 from . import trajectory as trajectory
 from . import urdf as urdf
 from .dh import Convention as Convention
@@ -66,6 +67,15 @@ from .transform import translation as translation
 from .transform import trotx as trotx
 from .transform import troty as troty
 from .transform import trotz as trotz
+from .velocity import Which as Which
+from .velocity import condition_number as condition_number
+from .velocity import damped_least_squares as damped_least_squares
+from .velocity import is_singular as is_singular
+from .velocity import manipulability as manipulability
+from .velocity import resolved_rate as resolved_rate
+from .velocity import select_rows as select_rows
+from .velocity import singular_values as singular_values
+from .velocity import tool_twist as tool_twist
 
 __version__ = "0.1.0"
 
@@ -85,20 +95,25 @@ __all__ = [
     "Revolute",
     "RobotTableError",
     "UnknownRobotError",
+    "Which",
     "axis_angle_to_matrix",
     "compose",
+    "condition_number",
+    "damped_least_squares",
     "direction_cosines",
     "euler_to_matrix",
     "euler_to_quat_wxyz",
     "from_homogeneous",
     "geodesic_angle",
     "ik",
-    "trajectory",
     "is_rotation",
+    "is_singular",
     "is_transform",
+    "jacobian",
     "list_robots",
     "load_robot",
     "make_transform",
+    "manipulability",
     "matrix_to_axis_angle",
     "matrix_to_euler",
     "matrix_to_quat_wxyz",
@@ -111,6 +126,7 @@ __all__ = [
     "quat_wxyz_to_euler",
     "quat_wxyz_to_matrix",
     "quat_wxyz_to_rotvec",
+    "resolved_rate",
     "rot2",
     "rotation_angle",
     "rotation_transform",
@@ -119,8 +135,12 @@ __all__ = [
     "rotx",
     "roty",
     "rotz",
+    "select_rows",
+    "singular_values",
     "skew",
     "to_homogeneous",
+    "tool_twist",
+    "trajectory",
     "transform_directions",
     "transform_inverse",
     "transform_points",

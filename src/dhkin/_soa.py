@@ -103,7 +103,8 @@ class SoAProgram:
     """A generated FK function and its source.
 
     Attributes:
-        fn: ``fn(qT, P, BT, TT, consts, B) -> (B, 16)`` or ``(B, 16 * (n + 1))``: ``qT`` is
+        fn: ``fn(qT, P, BT, TT, consts, B, CS=None) -> (B, 16)`` or ``(B, 16 * (n + 1))``:
+            ``CS`` optionally holds ``(qT.cos(), qT.sin())`` computed by the caller; ``qT`` is
             (n, B) contiguous, ``P`` the flattened tensor parameters, ``BT`` and ``TT`` tensor
             base and tool transforms indexed ``[i][j]`` (or None), ``consts`` the (3, 1) columns
             of a constant base and the 0-d zero and one, all in q's dtype.
@@ -207,11 +208,11 @@ def generate(
     body = "\n".join(_free_dead(g.lines, ret))
     uses_cq = "CQ[" in body or "CQ[" in ret
     src = (
-        "def fk_soa(qT, P, BT, TT, consts, B):\n"
+        "def fk_soa(qT, P, BT, TT, consts, B, CS=None):\n"
         "    X0, Y0, Z0, O0, ZERO, ONE = consts\n"
         "    ZERO = ZERO.expand(B)\n"
         "    ONE = ONE.expand(B)\n"
-        + ("    CQ = qT.cos()\n    SQ = qT.sin()\n" if uses_cq else "")
+        + ("    CQ, SQ = (qT.cos(), qT.sin()) if CS is None else CS\n" if uses_cq else "")
         + f"{body}\n{ret}\n"
     )
     namespace: dict[str, object] = {"torch": torch}

@@ -263,9 +263,13 @@ class Chain:
         # Inference on a large batch: chunks that stay in cache, written into one output.
         width = 16 * (n + 1) if all_frames else 16
         out = torch.empty((B, width), dtype=qf.dtype, device=qf.device)
+        qT = qf.t().contiguous()
+        # cos/sin once for the whole batch: one parallel kernel each, not one per chunk
+        C, S = qT.cos(), qT.sin()
         for k in range(0, B, CHUNK):
             m = min(CHUNK, B - k)
-            out[k : k + m] = fn(qf[k : k + m].t().contiguous(), P, BT, TT, consts, m)
+            sl = slice(k, k + m)
+            out[sl] = fn(qT[:, sl], P, BT, TT, consts, m, (C[:, sl], S[:, sl]))
         return out.reshape(shape)
 
     def _frames_small(self, q: torch.Tensor, all_frames: bool) -> torch.Tensor:

@@ -143,6 +143,9 @@ def jacobian(
             return _jacobian_small(chain, q.reshape(B, n), tool_frame).reshape(*batch, 6, n)
     else:
         batch = torch.broadcast_shapes(q.shape[:-1], chain.param_batch_shape())
+    if is_compiling() and tool_frame not in _programs.get(chain, {}):
+        # code generation (exec) cannot be traced: the frames path, until a first eager call
+        return _jacobian_frames(robot, q, tool_frame)
     B = math.prod(batch)
     qf = q.expand(*batch, n).reshape(B, n)
     P = [_flat(t, batch, B, qf) for t in chain.tensors]
@@ -179,19 +182,34 @@ def jacobian(
 
 def _jacobian_small(chain: Chain, q: torch.Tensor, tool_frame: bool) -> torch.Tensor:
     """Few batched kernels for (B, n) q and constant parameters: (B, 6, n)."""
-    n = chain.n
     frames = chain._frames_small(q, True)  # (B, n + 1, 4, 4)
-    axes = frames[:, 1:] if chain.modified else frames[:, :n]
-    z, origin = axes[..., :3, 2], axes[..., :3, 3]  # (B, n, 3)
-    end = frames[:, n]
-    if chain.tool_c is not None:
-        end = torch.matmul(end, chain._consts(q)[-1])
-    v = torch.linalg.cross(z, end[:, None, :3, 3] - origin, dim=-1)
+    tool = None if chain.tool_c is None else chain._consts(q)[-1]
+    return _from_frames(chain, frames, tool, tool_frame)
+
+
+def _jacobian_frames(robot: DHRobot, q: torch.Tensor, tool_frame: bool) -> torch.Tensor:
+    """Any robot, from ``fk_all``: (..., 6, n)."""
+    frames = robot._chain.frames(q, all_frames=True)  # (..., n + 1, 4, 4)
+    tool = None if robot.tool is None else robot.tool.to(frames)
+    return _from_frames(robot._chain, frames, tool, tool_frame)
+
+
+def _from_frames(
+    chain: Chain, frames: torch.Tensor, tool: torch.Tensor | None, tool_frame: bool
+) -> torch.Tensor:
+    """The columns from all frames (..., n + 1, 4, 4) and the tool (..., 4, 4) or None."""
+    n = chain.n
+    axes = frames[..., 1:, :, :] if chain.modified else frames[..., :n, :, :]
+    z, origin = axes[..., :3, 2], axes[..., :3, 3]  # (..., n, 3)
+    end = frames[..., n, :, :]
+    if tool is not None:
+        end = torch.matmul(end, tool)
+    v = torch.linalg.cross(z, end[..., None, :3, 3] - origin, dim=-1)
     w = z
     if not all(chain.revolute):
-        rev = torch.tensor(chain.revolute, device=q.device)[:, None]
+        rev = torch.tensor(chain.revolute, device=z.device)[:, None]
         v, w = torch.where(rev, v, z), torch.where(rev, z, 0.0)
-    J = torch.stack((v, w), dim=1)  # (B, 2, n, 3)
+    J = torch.stack((v, w), dim=-3)  # (..., 2, n, 3)
     if tool_frame:
-        J = torch.matmul(J, end[:, None, :3, :3])  # rows u^T R = (R^T u)^T
-    return J.permute(0, 1, 3, 2).reshape(q.shape[0], 6, n)
+        J = torch.matmul(J, end[..., None, :3, :3])  # rows u^T R = (R^T u)^T
+    return J.transpose(-1, -2).reshape(*J.shape[:-3], 6, n)
