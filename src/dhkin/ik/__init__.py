@@ -1,10 +1,25 @@
 """Inverse kinematics.
 
 Closed form (:func:`analytic`), batched numeric (:func:`solve`) and gradient-based through
-autograd (:func:`gradient`).
+autograd (:func:`gradient`, with the loss terms in :data:`losses`).
 """
 
 from ._result import IKResult as IKResult
 from ._result import IKSolutions as IKSolutions
+from .analytic import analytic as analytic
+from .analytic import closed_form_family as closed_form_family
+from .gradient import LossTerm as LossTerm
+from .gradient import gradient as gradient
+from .gradient import losses as losses
+from .numeric import solve as solve
 
-__all__ = ["IKResult", "IKSolutions"]
+__all__ = [
+    "IKResult",
+    "IKSolutions",
+    "LossTerm",
+    "analytic",
+    "closed_form_family",
+    "gradient",
+    "losses",
+    "solve",
+]

@@ -1,0 +1,232 @@
+"""Numeric IK speed and success of dhkin against its peers, measured in one process.
+
+One PUMA 560 table (``dhkin.load_robot("puma560")``), one set of reachable targets (FK of
+uniform random joints inside the limits), float64, tolerances 1e-4 m / 1e-3 rad. Every answer
+is checked the same way: FK (dhkin's) of the returned q within both tolerances *and* q inside
+the joint limits.
+
+- ``dhkin.ik.solve``: batched damped least squares on all targets at once;
+- ``dhkin.ik.analytic`` (if present): closed form, all eight branches, success when one is valid;
+- pytorch-kinematics ``PseudoInverseIK`` on the chain of ``robot.to_pk()`` (10 retries,
+  50 iterations, batched);
+- Robotics Toolbox ``ets().ik_LM`` (C++ Levenberg-Marquardt), one target at a time, 100
+  restarts allowed (``slimit=100``);
+- Robotics Toolbox ``Puma560().ikine_a`` on its own Puma560 model (its table differs, so it gets
+  its own targets), one branch (``config="lun"``).
+
+The slow peers run on the first ``--peer-targets`` targets; all figures are per target, and
+ratios are the peer's time per target over dhkin's.
+
+Run: ``.venv/bin/python benchmarks/ik.py`` (``--quick`` for fewer repeats and peer targets).
+Needs the ``dev`` extra (roboticstoolbox-python) and pytorch-kinematics.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import time
+import warnings
+from collections.abc import Callable
+
+import numpy as np
+import torch
+
+import dhkin
+from dhkin.ik.numeric import solve
+
+warnings.filterwarnings("ignore")
+
+POS_TOL, ROT_TOL = 1e-4, 1e-3
+DEG = math.pi / 180.0
+
+
+def puma() -> dhkin.DHRobot:
+    try:
+        return dhkin.load_robot("puma560")
+    except Exception:  # the loader not there yet: the seed table inline
+        alpha = [-90, 0, 90, -90, 90, 0]
+        a = [0, 0.4318, 0, 0, 0, 0]
+        d = [0, 0.14909, 0, 0.43307, 0, 0.05625]
+        lim = [(-160, 160), (-225, 45), (-45, 225), (-110, 170), (-100, 100), (-266, 266)]
+        links = [
+            dhkin.Revolute(
+                d=d[i], a=a[i], alpha=alpha[i] * DEG, qlim=(lim[i][0] * DEG, lim[i][1] * DEG)
+            )
+            for i in range(6)
+        ]
+        return dhkin.DHRobot(links, name="puma560")
+
+
+def timed(fn: Callable[[], object], repeats: int) -> tuple[float, object]:
+    """Median wall seconds of ``repeats`` calls (after one warm-up) and the last result."""
+    out = fn()
+    samples = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        samples.append(time.perf_counter() - t0)
+    return statistics.median(samples), out
+
+
+def check(robot: dhkin.DHRobot, q: torch.Tensor, T_goal: torch.Tensor) -> torch.Tensor:
+    """Success per target: FK of q within both tolerances and q inside the limits."""
+    T = robot.fk(q)
+    pos = (T[:, :3, 3] - T_goal[:, :3, 3]).norm(dim=-1)
+    rot = dhkin.geodesic_angle(T[:, :3, :3], T_goal[:, :3, :3])
+    return (pos <= POS_TOL) & (rot <= ROT_TOL) & robot.within_limits(q)
+
+
+def run_dhkin(robot: dhkin.DHRobot, T: torch.Tensor, repeats: int) -> tuple[float, float]:
+    sec, res = timed(lambda: solve(robot, T, generator=torch.Generator().manual_seed(1)), repeats)
+    ok = check(robot, res.q, T)  # type: ignore[attr-defined]
+    assert bool((ok == res.success).all()), "IKResult.success disagrees with the check"  # type: ignore[attr-defined]
+    return sec / T.shape[0], float(ok.double().mean())
+
+
+def run_analytic(robot: dhkin.DHRobot, T: torch.Tensor, repeats: int) -> tuple[float, float] | None:
+    try:
+        from dhkin.ik.analytic import analytic
+    except ImportError:
+        return None
+    sec, sols = timed(lambda: analytic(robot, T), repeats)
+    valid = sols.valid  # type: ignore[attr-defined]
+    first = valid.double().argmax(dim=-1)
+    q = sols.q[torch.arange(T.shape[0]), first]  # type: ignore[attr-defined]
+    q = torch.where(valid.any(dim=-1, keepdim=True), q, torch.zeros_like(q))
+    ok = check(robot, q, T) & valid.any(dim=-1)
+    return sec / T.shape[0], float(ok.double().mean())
+
+
+def run_pk(robot: dhkin.DHRobot, T: torch.Tensor) -> tuple[float, float] | None:
+    try:
+        import pytorch_kinematics as pk
+    except ImportError:
+        return None
+    chain = robot.to_pk(dtype=torch.float64)
+    ik = pk.PseudoInverseIK(
+        chain,
+        max_iterations=50,
+        num_retries=10,
+        joint_limits=robot.qlim.to(torch.float64),
+        early_stopping_any_converged=True,
+        pos_tolerance=POS_TOL,
+        rot_tolerance=ROT_TOL,
+    )
+    target = pk.Transform3d(matrix=T)
+    torch.manual_seed(0)
+    t0 = time.perf_counter()
+    sol = ik.solve(target)
+    sec = time.perf_counter() - t0
+    err = sol.err_pos + sol.err_rot  # (M, retries): the converged or best retry per problem
+    pick = torch.where(sol.converged, torch.zeros_like(err), err).argmin(dim=-1)
+    pick = torch.where(sol.converged.any(dim=-1), sol.converged.double().argmax(dim=-1), pick)
+    q = sol.solutions[torch.arange(T.shape[0]), pick]
+    return sec / T.shape[0], float(check(robot, q, T).double().mean())
+
+
+def rtb_table(robot: dhkin.DHRobot) -> object:
+    import roboticstoolbox as rtb
+
+    links = [
+        rtb.RevoluteDH(d=float(d), a=float(a), alpha=float(al), offset=float(o), qlim=lim.tolist())
+        for d, a, al, o, lim in zip(
+            robot.d, robot.a, robot.alpha, robot.offset, robot.qlim, strict=True
+        )
+    ]
+    return rtb.DHRobot(links, name="puma560")
+
+
+def run_rtb_lm(robot: dhkin.DHRobot, T: torch.Tensor) -> tuple[float, float] | None:
+    try:
+        ets = rtb_table(robot).ets()  # type: ignore[attr-defined]
+    except ImportError:
+        return None
+    Tn = T.numpy()
+    qs = np.zeros((T.shape[0], robot.n))
+    t0 = time.perf_counter()
+    for i in range(T.shape[0]):
+        # tol is on E = ½ eᵀ e: 1e-9 keeps the position error well below 1e-4 m
+        qs[i] = ets.ik_LM(Tn[i], ilimit=30, slimit=100, tol=1e-9, joint_limits=True)[0]
+    sec = time.perf_counter() - t0
+    return sec / T.shape[0], float(check(robot, torch.from_numpy(qs), T).double().mean())
+
+
+def run_rtb_analytic(k: int) -> tuple[float, float] | None:
+    try:
+        import roboticstoolbox as rtb
+    except ImportError:
+        return None
+    ref = rtb.models.DH.Puma560()
+    rng = np.random.default_rng(0)
+    lo, hi = ref.qlim[0], ref.qlim[1]
+    qs = lo + (hi - lo) * rng.random((k, 6))
+    Ts = [ref.fkine(q) for q in qs]
+    t0 = time.perf_counter()
+    sols = [ref.ikine_a(Tg, config="lun") for Tg in Ts]
+    sec = time.perf_counter() - t0
+    ok = 0
+    for s, Tg in zip(sols, Ts, strict=True):
+        if not s.success:
+            continue
+        Tq = ref.fkine(s.q).A
+        pos = float(np.linalg.norm(Tq[:3, 3] - Tg.A[:3, 3]))
+        c = (float(np.trace(Tq[:3, :3].T @ Tg.A[:3, :3])) - 1.0) / 2.0
+        inside = bool(np.all(s.q >= lo - 1e-9) and np.all(s.q <= hi + 1e-9))
+        ok += pos <= POS_TOL and math.acos(max(-1.0, min(1.0, c))) <= ROT_TOL and inside
+    return sec / k, ok / k
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--targets", type=int, default=10_000)
+    ap.add_argument("--peer-targets", type=int, default=1000)
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--threads", type=int, default=1, help="torch intra-op threads for all")
+    ap.add_argument("--quick", action="store_true")
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    if args.quick:
+        args.repeats, args.peer_targets = 2, 200
+
+    robot = puma()
+    gen = torch.Generator().manual_seed(0)
+    lim = robot.qlim
+    q_true = lim[:, 0] + (lim[:, 1] - lim[:, 0]) * torch.rand(
+        args.targets, 6, generator=gen, dtype=torch.float64
+    )
+    T = robot.fk(q_true)
+    Tp = T[: args.peer_targets].contiguous()
+
+    print(
+        f"PUMA 560 ({robot.name}), float64, {args.targets} targets ({args.peer_targets} for the "
+        f"slow peers), tolerances {POS_TOL:g} m / {ROT_TOL:g} rad, torch {torch.__version__}, "
+        f"torch threads {torch.get_num_threads()} for every torch solver, cpu"
+    )
+    base_us, base_ok = run_dhkin(robot, T, args.repeats)
+    rows: list[tuple[str, int, float, float]] = [
+        ("dhkin.ik.solve (LM, batched)", args.targets, base_ok, base_us)
+    ]
+    ana = run_analytic(robot, T, args.repeats)
+    if ana is not None:
+        rows.append(("dhkin.ik.analytic (8 branches)", args.targets, ana[1], ana[0]))
+    for name, res in [
+        ("pytorch-kinematics PseudoInverseIK", run_pk(robot, Tp)),
+        ("rtb ets().ik_LM (C++, slimit=100)", run_rtb_lm(robot, Tp)),
+        ("rtb Puma560.ikine_a (1 branch)", run_rtb_analytic(args.peer_targets)),
+    ]:
+        if res is not None:
+            rows.append((name, args.peer_targets, res[1], res[0]))
+
+    hdr = f"{'solver':38s} {'targets':>8s} {'success':>9s} {'us/target':>10s} {'peer/dhkin':>11s}"
+    print(hdr)
+    print("-" * len(hdr))
+    for name, k, ok, sec in rows:
+        ratio = sec / base_us
+        print(f"{name:38s} {k:8d} {ok:9.2%} {sec * 1e6:10.1f} {ratio:11.2f}")
+    print("(timings: median of repeats for dhkin, one pass for the peers; wall clock)")
+
+
+if __name__ == "__main__":
+    main()
