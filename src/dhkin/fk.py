@@ -199,6 +199,18 @@ class Chain:
         prog = self._programs.get(all_frames)
         if prog is None:
             f = self._fields
+            key = (
+                self.modified,
+                self.revolute,
+                *(tuple(f[k]) for k in ("theta", "d", "a", "alpha", "offset")),
+                _freeze(self._base_entries),
+                _freeze(self._tool_entries),
+                all_frames,
+            )
+            prog = _PROGRAMS.get(key)
+            if prog is not None:
+                self._programs[all_frames] = prog
+                return prog
             prog = generate(
                 modified=self.modified,
                 revolute=self.revolute,
@@ -211,6 +223,9 @@ class Chain:
                 tool_entries=self._tool_entries,
                 all_frames=all_frames,
             )
+            if len(_PROGRAMS) >= 512:  # bounded: drop the oldest entry
+                _PROGRAMS.pop(next(iter(_PROGRAMS)))
+            _PROGRAMS[key] = prog
             self._programs[all_frames] = prog
         return prog
 
@@ -304,6 +319,15 @@ class Chain:
         if self.tool_c is not None:
             T = mul(T, tool)
         return T.view(B, 4, 4)
+
+
+# Generated programs by table structure: robot.replace() with tensor parameters (calibration,
+# randomisation) yields the same code, which is then generated once.
+_PROGRAMS: dict[tuple[object, ...], SoAProgram] = {}
+
+
+def _freeze(entries: list[list[Coef]] | None) -> tuple[tuple[Coef, ...], ...] | None:
+    return None if entries is None else tuple(tuple(row) for row in entries)
 
 
 def _flat(p: torch.Tensor, batch: torch.Size, B: int, like: torch.Tensor) -> torch.Tensor:

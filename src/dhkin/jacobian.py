@@ -34,7 +34,7 @@ from ._checks import is_compiling
 from ._soa import SoAProgram
 from ._soa_jac import generate_jacobian
 from .errors import InputValueError
-from .fk import Chain, _flat
+from .fk import Chain, _flat, _freeze
 
 if TYPE_CHECKING:
     from .dh import DHRobot
@@ -46,6 +46,8 @@ CHUNK = 8192  # configurations per cache-sized block of the no-grad path
 SMALL_BATCH = 128  # at most this many configurations of a constant robot take the matrix path
 
 _programs: weakref.WeakKeyDictionary[Chain, dict[bool, SoAProgram]] = weakref.WeakKeyDictionary()
+# by table structure, so robot.replace() with tensor parameters reuses the generated code
+_by_structure: dict[tuple[object, ...], SoAProgram] = {}
 
 
 def _program(chain: Chain, tool_frame: bool) -> SoAProgram:
@@ -53,6 +55,20 @@ def _program(chain: Chain, tool_frame: bool) -> SoAProgram:
     prog = progs.get(tool_frame)
     if prog is None:
         f = chain._fields
+        key = (
+            chain.modified,
+            chain.revolute,
+            *(tuple(f[k]) for k in ("theta", "d", "a", "alpha", "offset")),
+            _freeze(chain._base_entries),
+            _freeze(chain._tool_entries),
+            _base_z(chain),
+            chain.base_t is None and (chain.base_c is None or not chain.base_c[:3, 3].any()),
+            tool_frame,
+        )
+        prog = _by_structure.get(key)
+        if prog is not None:
+            progs[tool_frame] = prog
+            return prog
         prog = generate_jacobian(
             modified=chain.modified,
             revolute=chain.revolute,
@@ -68,6 +84,9 @@ def _program(chain: Chain, tool_frame: bool) -> SoAProgram:
             base_at_origin=chain.base_t is None
             and (chain.base_c is None or not chain.base_c[:3, 3].any()),
         )
+        if len(_by_structure) >= 512:  # bounded: drop the oldest entry
+            _by_structure.pop(next(iter(_by_structure)))
+        _by_structure[key] = prog
         progs[tool_frame] = prog
     return prog
 
