@@ -6,7 +6,15 @@ import importlib
 
 import pytest
 
-PACKAGES = ["dhkin", "dhkin.ik", "dhkin.trajectory", "dhkin.planning", "dhkin_envs", "dhkin_train"]
+PACKAGES = [
+    "dhkin",
+    "dhkin.ik",
+    "dhkin.trajectory",
+    "dhkin.planning",
+    "dhkin.plot",
+    "dhkin_envs",
+    "dhkin_train",
+]
 
 
 @pytest.mark.parametrize("name", PACKAGES)

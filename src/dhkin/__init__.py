@@ -6,6 +6,7 @@ course, batched over any leading shape and differentiable in the joints and the 
 
 from . import ik as ik
 from . import jacobian as jacobian
+from . import planning as planning
 from . import trajectory as trajectory
 from . import urdf as urdf
 from .dh import Convention as Convention
@@ -119,6 +120,7 @@ __all__ = [
     "matrix_to_quat_wxyz",
     "matrix_to_rotvec",
     "orthonormalize",
+    "planning",
     "point_acceleration",
     "point_velocity",
     "quat_wxyz_conjugate",

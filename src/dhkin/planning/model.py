@@ -1,0 +1,211 @@
+"""``CollisionModel``: a robot and a fixed scene, prepared for many fast validity queries.
+
+It computes the same capsule model and distances as :func:`dhkin.planning.distance`, without
+gradients, reduced to one *clearance* per configuration, and with the geometry in
+structure-of-arrays form (:mod:`dhkin.planning._kernels`) so that thousands of configurations
+cost a few dozen tensor operations.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+
+from ..dh import DHRobot
+from . import _kernels as kern
+from .collision import Obstacles, _link_lengths, _obstacle_list, self_collision_pairs
+from .geometry import Box, HalfSpace, Sphere
+
+__all__ = ["CollisionModel"]
+
+Tensor = torch.Tensor
+
+
+def _cols(rows: list[Tensor], dtype: torch.dtype) -> Tensor:
+    """(3, O) coordinates-first stack of (3,) vectors."""
+    return torch.stack([r.detach().to(dtype) for r in rows], dim=1).contiguous()
+
+
+def _view(t: Tensor) -> Tensor:
+    """(..., O) obstacle parameters viewed as (..., 1, 1, O) against (…, S, m, 1) segments."""
+    return t.unsqueeze(-2).unsqueeze(-2)
+
+
+class CollisionModel:
+    """A robot and a fixed scene, prepared for many fast validity queries (no gradients).
+
+    The *clearance* of a configuration is ``min(d_env - margin, (d_self - margin) / 2)`` over
+    all capsule-obstacle distances ``d_env`` (and self-collision pairs ``d_self`` if enabled),
+    in m; the configuration is valid exactly when it is positive. :meth:`motion_bound` bounds
+    how far any capsule point moves along a straight joint motion, hence how much the
+    clearance can change: this is what certifies whole edges in the planner.
+
+    Args:
+        robot: The robot (unbatched D-H parameters).
+        obstacles: An obstacle or a sequence of them.
+        margin: Required clearance (m).
+        self_collision: Include the pairs of :func:`~dhkin.planning.self_collision_pairs`.
+        tool_radius: Radius of an optional tool capsule (m).
+        dtype: Dtype of the computation.
+        qlim: Optional (n, 2) joint limits replacing ``robot.qlim`` for the motion bound
+            (prismatic joints need finite ones).
+
+    Example:
+        >>> import dhkin, torch
+        >>> from dhkin.planning import CollisionModel, Sphere
+        >>> arm = dhkin.DHRobot([dhkin.Revolute(a=0.5, radius=0.03)] * 2)
+        >>> model = CollisionModel(arm, [Sphere([1.5, 0.0, 0.0], 0.2)])
+        >>> model.clearance(torch.zeros(3, 2, dtype=torch.float64))
+        tensor([0.2700, 0.2700, 0.2700], dtype=torch.float64)
+    """
+
+    def __init__(
+        self,
+        robot: DHRobot,
+        obstacles: Obstacles | None,
+        *,
+        margin: float = 0.0,
+        self_collision: bool = False,
+        tool_radius: float | None = None,
+        dtype: torch.dtype = torch.float64,
+        qlim: object = None,
+    ) -> None:
+        self.robot = robot
+        self.obstacles = _obstacle_list(obstacles)
+        self.margin = float(margin)
+        self.tool_radius = tool_radius
+        self.dtype = dtype
+        obs = self.obstacles
+        sph = [o for o in obs if isinstance(o, Sphere)]
+        box = [o for o in obs if isinstance(o, Box)]
+        hs = [o for o in obs if isinstance(o, HalfSpace)]
+        self._sphere: tuple[Tensor, Tensor] | None = None
+        if sph:
+            radii = torch.stack([o.radius.detach().to(dtype) for o in sph])
+            self._sphere = (_view(_cols([o.center for o in sph], dtype)), radii)
+        self._box: tuple[Tensor, Tensor | None, Tensor, Tensor] | None = None
+        if box:
+            rot = torch.stack([o.rotation.detach().to(dtype) for o in box], dim=-1)
+            eye = torch.eye(3, dtype=dtype).unsqueeze(-1)
+            R = None if bool((rot == eye).all()) else rot.contiguous()  # (3, 3, O)
+            h = _cols([o.half_extents for o in box], dtype)
+            self._box = (_cols([o.center for o in box], dtype), R, h, h.norm(dim=0))
+        self._half: tuple[Tensor, Tensor] | None = None
+        if hs:
+            offs = torch.stack([o.offset.detach().to(dtype) for o in hs])
+            self._half = (_view(_cols([o.normal for o in hs], dtype)), offs)
+        r = torch.tensor([link.radius for link in robot.links], dtype=dtype)
+        if tool_radius is not None:
+            r = torch.cat((r, r.new_tensor([float(tool_radius)])))
+        self._r = (r + self.margin).unsqueeze(-1)  # (m, 1)
+        self.pairs = self_collision_pairs(robot, tool_radius=tool_radius) if self_collision else []
+        if self.pairs:
+            self._pi = torch.tensor([p[0] for p in self.pairs])
+            self._pj = torch.tensor([p[1] for p in self.pairs])
+            self._pr = r[self._pi] + r[self._pj] + self.margin
+        lengths = _link_lengths(robot, qlim)
+        if tool_radius is not None:
+            assert robot.tool is not None  # checked by self_collision_pairs / link_capsules
+            lengths.append(float(robot.tool[..., :3, 3].detach().norm(dim=-1).max()))
+        tail = np.cumsum(np.asarray(lengths[::-1]))[::-1]  # reach beyond joint j
+        self.lipschitz = np.where(np.asarray(robot.revolute), tail[: robot.n], 1.0)
+        """(n,) m per rad (revolute) or 1 (prismatic): the bound of :meth:`motion_bound`."""
+
+    def motion_bound(self, dq: np.ndarray) -> np.ndarray:
+        """Upper bound on any capsule point's displacement along straight joint motions.
+
+        A revolute joint moves a point by at most its distance from the joint axis times the
+        angle, and that distance is at most the summed lengths of the links beyond the joint.
+
+        Args:
+            dq: Joint displacements, (..., n) rad or m.
+
+        Returns:
+            (...) bound in m: ``sum_j L_j |dq_j|``.
+        """
+        return np.abs(dq) @ self.lipschitz
+
+    def _segments(self, q: Tensor) -> tuple[Tensor, Tensor]:
+        """Capsule segments of (S, n) configurations as (3, S, m) start and end points."""
+        T = self.robot.fk_all(q, check=False)  # (S, n + 1, 4, 4)
+        o = T[..., :3, 3].movedim(-1, 0)  # (3, S, n + 1)
+        p0, p1 = o[..., :-1], o[..., 1:]
+        if self.tool_radius is not None:
+            assert self.robot.tool is not None
+            tp = self.robot.tool[..., :3, 3].to(T)
+            tip = (T[:, -1, :3, :3] @ tp.unsqueeze(-1)).squeeze(-1).movedim(-1, 0) + o[..., -1]
+            p0 = torch.cat((p0, o[..., -1:]), dim=-1)
+            p1 = torch.cat((p1, tip.unsqueeze(-1)), dim=-1)
+        return p0, p1
+
+    def clearance(self, q: Tensor, *, exact_below: float = math.inf) -> Tensor:
+        """Clearance of each configuration (see the class docstring), no gradients.
+
+        Args:
+            q: Joint values, (..., n), in the model's dtype.
+            exact_below: Capsule-box distances are computed exactly only where a cheap lower
+                bound (the bounding sphere, or the box field at the segment's midpoint minus
+                half its length) is below this value (m); elsewhere the bound is used. The
+                result is then a lower bound on the clearance, exact wherever it is below
+                ``exact_below`` -- all that certified edge checks need. Penetration depths of
+                boxes are not exact here (any value <= 0 marks a collision).
+
+        Returns:
+            (...) clearance in m; ``+inf`` for an empty scene without self pairs.
+        """
+        batch = q.shape[:-1]
+        with torch.no_grad():
+            p0, p1 = self._segments(q.reshape(-1, self.robot.n))
+            best = torch.full(p0.shape[1:2], math.inf, dtype=q.dtype, device=q.device)
+            if self._sphere is not None or self._box is not None or self._half is not None:
+                a, b = p0.unsqueeze(-1), p1.unsqueeze(-1)  # (3, S, m, 1) against (3, 1, 1, O)
+                parts = []
+                if self._sphere is not None:
+                    parts.append(kern.seg_sphere(a, b, *self._sphere))
+                if self._half is not None:
+                    parts.append(kern.seg_halfspace(a, b, *self._half))
+                if self._box is not None:
+                    parts.append(self._box_distance(a, b, exact_below))
+                d = parts[0] if len(parts) == 1 else torch.cat(parts, dim=-1)
+                best = (d - self._r).flatten(-2).amin(dim=-1)
+            if self.pairs:
+                i, j = self._pi, self._pj
+                ds = kern.seg_seg(p0[..., i], p1[..., i], p0[..., j], p1[..., j])
+                best = torch.minimum(best, 0.5 * (ds - self._pr).amin(dim=-1))
+        return best.reshape(batch)
+
+    def _box_distance(self, a: Tensor, b: Tensor, exact_below: float) -> Tensor:
+        """Segment-box distances (S, m, O): exact where the lower bound minus r is small."""
+        assert self._box is not None
+        c, R, h, hn = self._box
+        cv, hv = _view(c), _view(h)
+        Rv = None if R is None else _view(R)
+        S, m = a.shape[1], a.shape[2]
+        O = c.shape[-1]
+        if math.isinf(exact_below) or S * m * O <= 256:
+            return kern.seg_box(a, b, cv, Rv, hv, inside=False)
+        u = b - a
+        lb = kern.box_sdf(kern.to_frame(0.5 * (a + b), cv, Rv), hv) - 0.5 * torch.sqrt(
+            kern.dot(u, u)
+        )
+        lb = torch.maximum(lb, kern.seg_sphere(a, b, cv, hn))
+        idx = ((lb - self._r) < exact_below).flatten().nonzero().squeeze(-1)
+        if idx.numel() == 0:
+            return lb
+        k = idx % O
+        A = a.expand(3, S, m, O).reshape(3, -1)[:, idx]
+        B = b.expand(3, S, m, O).reshape(3, -1)[:, idx]
+        Rk = None if R is None else R[..., k]
+        exact = kern.seg_box(A, B, c[:, k], Rk, h[:, k], inside=False)
+        return lb.flatten().index_copy(0, idx, exact).reshape(lb.shape)
+
+    def clearance_np(self, q: np.ndarray, *, exact_below: float = math.inf) -> np.ndarray:
+        """:meth:`clearance` of a NumPy batch (..., n) -> (...) float64."""
+        qt = torch.from_numpy(np.ascontiguousarray(q, dtype=np.float64)).to(self.dtype)
+        return self.clearance(qt, exact_below=exact_below).to(torch.float64).numpy()
+
+    def valid(self, q: Tensor) -> Tensor:
+        """Whether each configuration is collision free with the margin, (...) bool."""
+        return self.clearance(q) > 0
