@@ -103,7 +103,7 @@ class SoAProgram:
     """A generated FK function and its source.
 
     Attributes:
-        fn: ``fn(qT, P, BT, TT, consts, B, CS=None) -> (B, 16)`` or ``(B, 16 * (n + 1))``:
+        fn: ``fn(qT, P, BT, TT, consts, B, CS=None) -> (B, F, 4, 4)`` with F = 1 or n + 1:
             ``CS`` optionally holds ``(qT.cos(), qT.sin())`` computed by the caller; ``qT`` is
             (n, B) contiguous, ``P`` the flattened tensor parameters, ``BT`` and ``TT`` tensor
             base and tool transforms indexed ``[i][j]`` (or None), ``consts`` the (3, 1) columns
@@ -150,7 +150,9 @@ def generate(
         cols = []
         for j in range(4):
             ent = [base_entries[i][j] for i in range(3)]
-            parts = [e if isinstance(e, str) else f"torch.full_like(ZERO, {e!r})" for e in ent]
+            parts = [
+                e if isinstance(e, str) else f"torch.full_like(ZERO.expand(B), {e!r})" for e in ent
+            ]
             cols.append((g.let(f"torch.stack(({', '.join(parts)},)).reshape(3, -1)"), 1.0))
     frames: list[list[Col]] = [list(cols)]
 
@@ -196,22 +198,22 @@ def generate(
             cols = new
         out_frames = [cols]
 
-    rows: list[str] = []
+    cols_out: list[str] = []
     for fr in out_frames:
-        names = []
         for t, s in fr:
             v = t if s == 1.0 else g.let(f"{t} * {s!r}")
-            names.append(g.let(f"{v}.expand(3, B)"))
-        rows += [f"{names[j]}[{r}]" for r in range(3) for j in range(4)]
-        rows += ["ZERO", "ZERO", "ZERO", "ONE"]
-    ret = f"    return torch.stack(({', '.join(rows)},), dim=-1)"
+            cols_out.append(f"{v}.expand(3, B)")
+    F = len(out_frames)
+    # (4F, 3, B) columns -> (B, F, 3, 4) view -> one copy with the bottom row appended
+    top = g.let(f"torch.stack(({', '.join(cols_out)},)).view({F}, 4, 3, B).permute(3, 0, 2, 1)")
+    bottom = g.let(f"BOTTOM.expand(B, {F}, 1, 4)")
+    ret = f"    return torch.cat(({top}, {bottom}), dim=-2)"
     body = "\n".join(_free_dead(g.lines, ret))
     uses_cq = "CQ[" in body or "CQ[" in ret
     src = (
         "def fk_soa(qT, P, BT, TT, consts, B, CS=None):\n"
         "    X0, Y0, Z0, O0, ZERO, ONE = consts\n"
-        "    ZERO = ZERO.expand(B)\n"
-        "    ONE = ONE.expand(B)\n"
+        "    BOTTOM = torch.stack((ZERO, ZERO, ZERO, ONE))\n"
         + ("    CQ, SQ = (qT.cos(), qT.sin()) if CS is None else CS\n" if uses_cq else "")
         + f"{body}\n{ret}\n"
     )

@@ -276,8 +276,7 @@ class Chain:
         if B <= CHUNK or grad or is_compiling():
             return fn(qf.t().contiguous(), P, BT, TT, consts, B).reshape(shape)
         # Inference on a large batch: chunks that stay in cache, written into one output.
-        width = 16 * (n + 1) if all_frames else 16
-        out = torch.empty((B, width), dtype=qf.dtype, device=qf.device)
+        out = torch.empty((B, n + 1 if all_frames else 1, 4, 4), dtype=qf.dtype, device=qf.device)
         qT = qf.t().contiguous()
         # cos/sin once for the whole batch: one parallel kernel each, not one per chunk
         C, S = qT.cos(), qT.sin()
