@@ -79,6 +79,7 @@ class DHRobot:
     name: str = "robot"
     configs: Mapping[str, Sequence[float]] = field(default_factory=dict)
     _chain: Chain = field(init=False, repr=False)
+    _limits: tuple[torch.Tensor, ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         links = tuple(self.links)
@@ -114,6 +115,14 @@ class DHRobot:
         object.__setattr__(self, "configs", configs)
         chain = Chain(links, self.convention == "modified", self.base, self.tool)
         object.__setattr__(self, "_chain", chain)
+        inf = math.inf
+        limits = (
+            torch.tensor([link.qlim or (-inf, inf) for link in links], dtype=torch.float64),
+            torch.tensor([link.qdlim or inf for link in links], dtype=torch.float64),
+            torch.tensor([link.qddlim or inf for link in links], dtype=torch.float64),
+            torch.tensor([link.radius for link in links], dtype=torch.float64),
+        )
+        object.__setattr__(self, "_limits", limits)
 
     # ------------------------------------------------------------------ table
     @property
@@ -171,25 +180,22 @@ class DHRobot:
     @property
     def qlim(self) -> torch.Tensor:
         """Joint limits, (n, 2) float64 rad or m; ``(-inf, inf)`` for continuous joints."""
-        lims = [
-            link.qlim if link.qlim is not None else (-math.inf, math.inf) for link in self.links
-        ]
-        return torch.tensor(lims, dtype=torch.float64)
+        return self._limits[0].clone()
 
     @property
     def qdlim(self) -> torch.Tensor:
         """Velocity limits, (n,) float64 rad/s or m/s; ``inf`` where none is set."""
-        return torch.tensor([link.qdlim or math.inf for link in self.links], dtype=torch.float64)
+        return self._limits[1].clone()
 
     @property
     def qddlim(self) -> torch.Tensor:
         """Acceleration limits, (n,) float64 rad/s² or m/s²; ``inf`` where none is set."""
-        return torch.tensor([link.qddlim or math.inf for link in self.links], dtype=torch.float64)
+        return self._limits[2].clone()
 
     @property
     def radius(self) -> torch.Tensor:
         """Collision radius per link, (n,) float64 m."""
-        return torch.tensor([link.radius for link in self.links], dtype=torch.float64)
+        return self._limits[3].clone()
 
     def config(self, name: str, *, dtype: torch.dtype = torch.float64) -> torch.Tensor:
         """A named configuration as a tensor.
