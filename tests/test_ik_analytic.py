@@ -9,6 +9,7 @@ checked geometrically on the frames of ``fk_all``.
 
 from __future__ import annotations
 
+import importlib
 import math
 import warnings
 from typing import Any
@@ -505,13 +506,14 @@ def test_batch_shapes(shape: tuple[int, ...], dtype: torch.dtype) -> None:
 
 
 def test_large_batch_blocks_equal_small(monkeypatch: pytest.MonkeyPatch) -> None:
-    import dhkin.ik.analytic as mod
+    mod = importlib.import_module("dhkin.ik.analytic")  # the module, not the function
 
     robot = puma560_corke()
     gen = torch.Generator().manual_seed(11)
     T = robot.fk(random_q(robot, 50, gen, torch.float64)).reshape(5, 10, 4, 4)
     ref = analytic(robot, T)
     monkeypatch.setattr(mod, "CHUNK", 7)
+    assert mod.CHUNK == 7
     got = analytic(robot, T)
     torch.testing.assert_close(got.q, ref.q, equal_nan=True)
     assert torch.equal(got.valid, ref.valid)

@@ -164,17 +164,13 @@ def solve_puma(
     any_sing = is_compiling() or bool(sing.any())
     if any_sing:  # q4 := its representative; t6 below takes up the rest
         rep4 = rep[2] + const[3]
-        cr, sr = (
-            (math.cos(rep4), math.sin(rep4))
-            if isinstance(rep4, float)
-            else (
-                rep4.cos(),
-                rep4.sin(),
-            )
-        )
+        if isinstance(rep4, float):
+            cr, sr = torch.tensor(math.cos(rep4)), torch.tensor(math.sin(rep4))
+        else:
+            cr, sr = rep4.cos(), rep4.sin()
         w = sing.to(vx)
-        vx = torch.addcmul(vx * (1.0 - w), w, torch.as_tensor(cr).to(vx))
-        vy = torch.addcmul(vy * (1.0 - w), w, torch.as_tensor(sr).to(vx))
+        vx = torch.addcmul(vx * (1.0 - w), w, cr.to(vx))
+        vy = torch.addcmul(vy * (1.0 - w), w, sr.to(vx))
         v_abs = torch.addcmul(vx * vx, vy, vy).sqrt_()
     else:
         v_abs = s_abs

@@ -254,11 +254,11 @@ def _fk_ok(
         T = robot.fk(qf.t().reshape(k, *fk_batch, n), check=False).reshape(k, B, 16)
         return cand & _within(torch.matmul((T[..., :12] - goal).square_(), W), pose, tol)
     cf = cand.reshape(k * B)
-    idx = cf.nonzero().squeeze(-1)
-    m = idx.numel()
+    m = int(cf.count_nonzero())
     if m == 0:
         return cand.clone()
     if m < 0.8 * k * B:  # many branches already failed: FK only the others
+        idx = cf.nonzero().squeeze(-1)
         T = robot.fk(qf.index_select(1, idx).t(), check=False).reshape(m, 16)[:, :12]
         E = torch.matmul((T - goal.index_select(0, idx % B)).square_(), W)
         out = torch.zeros_like(cf)
