@@ -30,9 +30,12 @@ _PARAMS = ("theta", "d", "a", "alpha", "offset")
 def _as_transform(T: object, name: str) -> torch.Tensor | None:
     if T is None:
         return None
+    if not isinstance(T, torch.Tensor):  # lists and arrays: straight to float64, no float32 detour
+        try:
+            T = torch.as_tensor(np.asarray(T, dtype=np.float64))
+        except (TypeError, ValueError) as exc:
+            raise RobotTableError(f"{name}: expected a (4, 4) numeric transform") from exc
     t = as_float_tensor(T, name)
-    if not isinstance(T, torch.Tensor):
-        t = t.to(torch.float64)
     check_last_dims(t, name, (4, 4), "homogeneous transform")
     if t.requires_grad:  # only the top 3x4 block enters FK; perturbations (gradcheck) are fine
         return t
@@ -233,8 +236,9 @@ class DHRobot:
         """Wrap revolute angles by multiples of 2π into their limits where possible.
 
         The value in (−π, π] is taken where it fits the limits; otherwise the representative
-        ``q + 2πk`` inside the limits closest to (−π, π]. Values that fit no representative,
-        continuous joints are wrapped into (−π, π]; prismatic joints are returned unchanged.
+        ``q + 2πk`` (|k| <= 3) inside the limits closest to (−π, π]. Values with no such
+        representative are returned unchanged. Continuous joints are wrapped into (−π, π];
+        prismatic joints are returned unchanged.
 
         Args:
             q: Joint values, (..., n).
