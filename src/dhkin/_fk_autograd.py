@@ -38,13 +38,10 @@ class _FK(torch.autograd.Function):
         from .jacobian import jacobian
 
         J = jacobian(ctx.robot, q, check=False)  # (..., 6, n)
-        N = T[..., :3, :3] @ G[..., :3, :3].transpose(-1, -2)
-        w = torch.stack(
-            (N[..., 1, 2] - N[..., 2, 1], N[..., 2, 0] - N[..., 0, 2], N[..., 0, 1] - N[..., 1, 0]),
-            dim=-1,
-        )
+        # w = vee-part of R G_Rᵀ = sum over columns k of R[:, k] × G_R[:, k]
+        w = torch.linalg.cross(T[..., :3, :3], G[..., :3, :3], dim=-2).sum(dim=-1)
         g = torch.cat((G[..., :3, 3], w), dim=-1)  # (..., 6)
-        return (g.unsqueeze(-2) @ J).squeeze(-2), None
+        return (J * g.unsqueeze(-1)).sum(dim=-2), None
 
 
 def fk_closed_form_grad(robot: DHRobot, q: torch.Tensor) -> torch.Tensor:

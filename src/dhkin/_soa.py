@@ -103,7 +103,8 @@ class SoAProgram:
     """A generated FK function and its source.
 
     Attributes:
-        fn: ``fn(qT, P, BT, TT, consts, B, CS=None) -> (B, F, 4, 4)`` with F = 1 or n + 1:
+        fn: ``fn(qT, P, BT, TT, consts, B, CS=None, out=None) -> (B, F, 4, 4)``, F = 1 or n + 1,
+            written into ``out`` if given:
             ``CS`` optionally holds ``(qT.cos(), qT.sin())`` computed by the caller; ``qT`` is
             (n, B) contiguous, ``P`` the flattened tensor parameters, ``BT`` and ``TT`` tensor
             base and tool transforms indexed ``[i][j]`` (or None), ``consts`` the (3, 1) columns
@@ -204,14 +205,19 @@ def generate(
             v = t if s == 1.0 else g.let(f"{t} * {s!r}")
             cols_out.append(f"{v}.expand(3, B)")
     F = len(out_frames)
-    # (4F, 3, B) columns -> (B, F, 3, 4) view -> one copy with the bottom row appended
+    # (4F, 3, B) columns -> (B, F, 3, 4) view, copied once into the output's top rows
     top = g.let(f"torch.stack(({', '.join(cols_out)},)).view({F}, 4, 3, B).permute(3, 0, 2, 1)")
-    bottom = g.let(f"BOTTOM.expand(B, {F}, 1, 4)")
-    ret = f"    return torch.cat(({top}, {bottom}), dim=-2)"
+    g.lines.append(
+        f"    if out is None:\n"
+        f"        out = torch.empty((B, {F}, 4, 4), dtype=ZERO.dtype, device=ZERO.device)"
+    )
+    g.lines.append("    out[:, :, 3, :] = BOTTOM")
+    g.lines.append(f"    out[:, :, :3, :].copy_({top})")
+    ret = "    return out"
     body = "\n".join(_free_dead(g.lines, ret))
     uses_cq = "CQ[" in body or "CQ[" in ret
     src = (
-        "def fk_soa(qT, P, BT, TT, consts, B, CS=None):\n"
+        "def fk_soa(qT, P, BT, TT, consts, B, CS=None, out=None):\n"
         "    X0, Y0, Z0, O0, ZERO, ONE = consts\n"
         "    BOTTOM = torch.stack((ZERO, ZERO, ZERO, ONE))\n"
         + ("    CQ, SQ = (qT.cos(), qT.sin()) if CS is None else CS\n" if uses_cq else "")

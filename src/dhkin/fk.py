@@ -283,7 +283,7 @@ class Chain:
         for k in range(0, B, CHUNK):
             m = min(CHUNK, B - k)
             sl = slice(k, k + m)
-            out[sl] = fn(qT[:, sl], P, BT, TT, consts, m, (C[:, sl], S[:, sl]))
+            fn(qT[:, sl], P, BT, TT, consts, m, (C[:, sl], S[:, sl]), out[sl])
         return out.reshape(shape)
 
     def _frames_small(self, q: torch.Tensor, all_frames: bool) -> torch.Tensor:
