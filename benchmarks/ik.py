@@ -145,11 +145,14 @@ def run_rtb_lm(robot: dhkin.DHRobot, T: torch.Tensor) -> tuple[float, float] | N
         return None
     Tn = T.numpy()
     qs = np.zeros((T.shape[0], robot.n))
-    t0 = time.perf_counter()
-    for i in range(T.shape[0]):
-        # tol is on E = ½ eᵀ e: 1e-9 keeps the position error well below 1e-4 m
-        qs[i] = ets.ik_LM(Tn[i], ilimit=30, slimit=100, tol=1e-9, joint_limits=True)[0]
-    sec = time.perf_counter() - t0
+    samples = []
+    for _ in range(3):  # cheap enough to time like dhkin: median of passes
+        t0 = time.perf_counter()
+        for i in range(T.shape[0]):
+            # tol is on E = ½ eᵀ e: 1e-9 keeps the position error well below 1e-4 m
+            qs[i] = ets.ik_LM(Tn[i], ilimit=30, slimit=100, tol=1e-9, joint_limits=True)[0]
+        samples.append(time.perf_counter() - t0)
+    sec = statistics.median(samples)
     return sec / T.shape[0], float(check(robot, torch.from_numpy(qs), T).double().mean())
 
 
@@ -225,7 +228,10 @@ def main() -> None:
     for name, k, ok, sec in rows:
         ratio = sec / base_us
         print(f"{name:38s} {k:8d} {ok:9.2%} {sec * 1e6:10.1f} {ratio:11.2f}")
-    print("(timings: median of repeats for dhkin, one pass for the peers; wall clock)")
+    print(
+        "(timings, wall clock: median of repeats for dhkin, median of 3 passes for rtb ik_LM, "
+        "one pass for pytorch-kinematics and ikine_a)"
+    )
 
 
 if __name__ == "__main__":
