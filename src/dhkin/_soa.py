@@ -19,7 +19,7 @@ from typing import cast
 
 import torch
 
-__all__ = ["SoAProgram", "generate"]
+__all__ = ["SoAProgram", "generate", "recurse"]
 
 _SNAP = 1e-15  # |cos|, |sin| of a constant angle below this are exact zeros (cos(pi/2) = 6e-17)
 
@@ -98,6 +98,81 @@ def _neg(col: Col) -> Col:
     return col[0], -col[1]
 
 
+Move = tuple[Coef, Col]  # a translation: coefficient times an axis column
+
+
+def recurse(
+    g: _Gen,
+    modified: bool,
+    revolute: Sequence[bool],
+    theta: Sequence[Coef],
+    d: Sequence[Coef],
+    a: Sequence[Coef],
+    alpha: Sequence[Coef],
+    offset: Sequence[Coef],
+    base_entries: Sequence[Sequence[Coef]] | None,
+) -> tuple[list[list[Col]], list[list[Move]]]:
+    """Emit the D-H recursion from the base: every frame's columns and every link's translations.
+
+    Args:
+        g: The generator to emit into.
+        modified, revolute, theta, d, a, alpha, offset: The table, as for :func:`generate`.
+        base_entries: None for a constant base (columns ``X0, Y0, Z0, O0``), else its 3x4
+            entries as floats or tensor names.
+
+    Returns:
+        ``frames``: n + 1 lists of columns ``[x, y, z, p]`` (index 0 the base, index i after
+        link i), and per link the translations ``(coef, axis)`` it applied to ``p``.
+    """
+    if base_entries is None:
+        cols: list[Col] = [("X0", 1.0), ("Y0", 1.0), ("Z0", 1.0), ("O0", 1.0)]
+    else:
+        cols = []
+        for j in range(4):
+            ent = [base_entries[i][j] for i in range(3)]
+            parts = [
+                e if isinstance(e, str) else f"torch.full_like(ZERO.expand(B), {e!r})" for e in ent
+            ]
+            cols.append((g.let(f"torch.stack(({', '.join(parts)},)).reshape(3, -1)"), 1.0))
+    frames: list[list[Col]] = [list(cols)]
+    moves: list[list[Move]] = []
+
+    for i in range(len(revolute)):
+        x, y, z, p = cols
+        qi: Coef = f"qT[{i}]"
+        joint = g.add(qi, offset[i])
+        if revolute[i]:
+            c, s = g.cos_sin(g.add(joint, theta[i]))
+            di: Coef = d[i]
+        else:
+            c, s = g.cos_sin(theta[i])
+            di = g.add(joint, d[i])
+        ai: Coef = a[i]
+        ca, sa = g.cos_sin(alpha[i])
+        link_moves: list[Move] = []
+
+        def translate(p: Col, coef: Coef, axis: Col, link_moves: list[Move]) -> Col:
+            if not isinstance(coef, str) and coef == 0.0:
+                return p
+            link_moves.append((coef, axis))
+            return g.comb([(1.0, p), (coef, axis)])
+
+        if modified:
+            y, z = g.comb([(ca, y), (sa, z)]), g.comb([(ca, z), (sa, _neg(y))])
+            p = translate(p, ai, x, link_moves)
+            x, y = g.comb([(c, x), (s, y)]), g.comb([(c, y), (s, _neg(x))])
+            p = translate(p, di, z, link_moves)
+        else:
+            p = translate(p, di, z, link_moves)
+            x, y = g.comb([(c, x), (s, y)]), g.comb([(c, y), (s, _neg(x))])
+            p = translate(p, ai, x, link_moves)
+            y, z = g.comb([(ca, y), (sa, z)]), g.comb([(ca, z), (sa, _neg(y))])
+        cols = [x, y, z, p]
+        frames.append(list(cols))
+        moves.append(link_moves)
+    return frames, moves
+
+
 @dataclass(frozen=True)
 class SoAProgram:
     """A generated FK function and its source.
@@ -145,48 +220,8 @@ def generate(
     """
     g = _Gen()
     n = len(revolute)
-    if base_entries is None:
-        cols: list[Col] = [("X0", 1.0), ("Y0", 1.0), ("Z0", 1.0), ("O0", 1.0)]
-    else:
-        cols = []
-        for j in range(4):
-            ent = [base_entries[i][j] for i in range(3)]
-            parts = [
-                e if isinstance(e, str) else f"torch.full_like(ZERO.expand(B), {e!r})" for e in ent
-            ]
-            cols.append((g.let(f"torch.stack(({', '.join(parts)},)).reshape(3, -1)"), 1.0))
-    frames: list[list[Col]] = [list(cols)]
-
-    for i in range(n):
-        x, y, z, p = cols
-        qi: Coef = f"qT[{i}]"
-        joint = g.add(qi, offset[i])
-        if revolute[i]:
-            c, s = g.cos_sin(g.add(joint, theta[i]))
-            di: Coef = d[i]
-        else:
-            c, s = g.cos_sin(theta[i])
-            di = g.add(joint, d[i])
-        ai: Coef = a[i]
-        ca, sa = g.cos_sin(alpha[i])
-
-        def translate(p: Col, coef: Coef, axis: Col) -> Col:
-            if not isinstance(coef, str) and coef == 0.0:
-                return p
-            return g.comb([(1.0, p), (coef, axis)])
-
-        if modified:
-            y, z = g.comb([(ca, y), (sa, z)]), g.comb([(ca, z), (sa, _neg(y))])
-            p = translate(p, ai, x)
-            x, y = g.comb([(c, x), (s, y)]), g.comb([(c, y), (s, _neg(x))])
-            p = translate(p, di, z)
-        else:
-            p = translate(p, di, z)
-            x, y = g.comb([(c, x), (s, y)]), g.comb([(c, y), (s, _neg(x))])
-            p = translate(p, ai, x)
-            y, z = g.comb([(ca, y), (sa, z)]), g.comb([(ca, z), (sa, _neg(y))])
-        cols = [x, y, z, p]
-        frames.append(list(cols))
+    frames, _ = recurse(g, modified, revolute, theta, d, a, alpha, offset, base_entries)
+    cols = frames[-1]
 
     if all_frames:
         out_frames = frames

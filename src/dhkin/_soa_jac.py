@@ -28,7 +28,7 @@ from typing import cast
 
 import torch
 
-from ._soa import Coef, Col, SoAProgram, _free_dead, _Gen, _neg
+from ._soa import Coef, Col, SoAProgram, _free_dead, _Gen, _neg, recurse
 
 __all__ = ["generate_jacobian"]
 
@@ -196,50 +196,8 @@ def _world_columns(
     """Per joint, the six rows of the world-frame column (forward recursion)."""
     g = jg.g
     n = len(revolute)
-    if base_entries is None:
-        cols: list[Col] = [("X0", 1.0), ("Y0", 1.0), ("Z0", 1.0), ("O0", 1.0)]
-    else:
-        cols = []
-        for j in range(4):
-            ent = [base_entries[i][j] for i in range(3)]
-            parts = [e if isinstance(e, str) else f"torch.full_like(ZERO, {e!r})" for e in ent]
-            cols.append((g.let(f"torch.stack(({', '.join(parts)},)).reshape(3, -1)"), 1.0))
-    frames: list[list[Col]] = [list(cols)]
-    moves: list[list[tuple[Coef, Col]]] = []  # per link, the translations (coef, axis) it applies
-
-    for i in range(n):
-        x, y, z, p = cols
-        qi: Coef = f"qT[{i}]"
-        joint = g.add(qi, offset[i])
-        if revolute[i]:
-            c, s = g.cos_sin(g.add(joint, theta[i]))
-            di: Coef = d[i]
-        else:
-            c, s = g.cos_sin(theta[i])
-            di = g.add(joint, d[i])
-        ai: Coef = a[i]
-        ca, sa = g.cos_sin(alpha[i])
-        link_moves: list[tuple[Coef, Col]] = []
-
-        def translate(p: Col, coef: Coef, axis: Col, link_moves: list[tuple[Coef, Col]]) -> Col:
-            if not isinstance(coef, str) and coef == 0.0:
-                return p
-            link_moves.append((coef, axis))
-            return g.comb([(1.0, p), (coef, axis)])
-
-        if modified:
-            y, z = g.comb([(ca, y), (sa, z)]), g.comb([(ca, z), (sa, _neg(y))])
-            p = translate(p, ai, x, link_moves)
-            x, y = g.comb([(c, x), (s, y)]), g.comb([(c, y), (s, _neg(x))])
-            p = translate(p, di, z, link_moves)
-        else:
-            p = translate(p, di, z, link_moves)
-            x, y = g.comb([(c, x), (s, y)]), g.comb([(c, y), (s, _neg(x))])
-            p = translate(p, ai, x, link_moves)
-            y, z = g.comb([(ca, y), (sa, z)]), g.comb([(ca, z), (sa, _neg(y))])
-        cols = [x, y, z, p]
-        frames.append(list(cols))
-        moves.append(link_moves)
+    frames, moves = recurse(g, modified, revolute, theta, d, a, alpha, offset, base_entries)
+    cols = frames[-1]
 
     x, y, z, p = cols
     rot = [x, y, z]
