@@ -30,7 +30,7 @@ __all__ = ["Chain", "dh_modified", "dh_standard"]
 
 _SNAP = 1e-15  # |cos|, |sin| of a constant angle below this are exact zeros (cos(pi/2) = 6e-17)
 SMALL_BATCH = 16  # at most this many configurations take the matrix path
-CHUNK = 8192  # configurations per cache-sized block of the no-grad path
+CHUNK = 16384  # configurations per cache-sized block of the no-grad path
 
 
 def dh_standard(
