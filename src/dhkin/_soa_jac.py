@@ -335,6 +335,7 @@ def generate_jacobian(
     base_entries: Sequence[Sequence[Coef]] | None,
     tool_entries: Sequence[Sequence[Coef]] | None,
     tool_frame: bool,
+    batch_last: bool = False,
     base_z: Sequence[float] | None = None,
     base_at_origin: bool = False,
 ) -> SoAProgram:
@@ -349,6 +350,7 @@ def generate_jacobian(
         tool_entries: None for no tool, else the 3x4 entries as floats or tensor names.
         tool_frame: Express the Jacobian in the tool frame (backward recursion) instead of the
             world frame.
+        batch_last: Return (6 n, B), the batch as the contiguous axis, instead of (B, 6 n).
         base_z: The z column of a constant base (``base_entries`` None), as floats: joint 1's
             axis in the standard convention, whose exact zeros then cost nothing.
         base_at_origin: The constant base has no translation (``O0`` is zero), so lever arms
@@ -396,7 +398,8 @@ def generate_jacobian(
             if not sized:
                 expr = g.let(f"{expr}.expand(B)")
             entries.append(expr)
-    ret = f"    return torch.stack(({', '.join(entries)},), dim=-1, out=out)"
+    dim = 0 if batch_last else -1  # (6 n, B) or (B, 6 n)
+    ret = f"    return torch.stack(({', '.join(entries)},), dim={dim}, out=out)"
     body = "\n".join(_free_dead(_live(g.lines, ret), ret))
     uses_cq = "CQ[" in body
     src = (

@@ -45,14 +45,16 @@ Frame = Literal["base", "tool"]
 CHUNK = 8192  # configurations per cache-sized block of the no-grad path
 SMALL_BATCH = 128  # at most this many configurations of a constant robot take the matrix path
 
-_programs: weakref.WeakKeyDictionary[Chain, dict[bool, SoAProgram]] = weakref.WeakKeyDictionary()
+_programs: weakref.WeakKeyDictionary[Chain, dict[tuple[bool, bool], SoAProgram]] = (
+    weakref.WeakKeyDictionary()
+)
 # by table structure, so robot.replace() with tensor parameters reuses the generated code
 _by_structure: dict[tuple[object, ...], SoAProgram] = {}
 
 
-def _program(chain: Chain, tool_frame: bool) -> SoAProgram:
+def _program(chain: Chain, tool_frame: bool, batch_last: bool = False) -> SoAProgram:
     progs = _programs.setdefault(chain, {})
-    prog = progs.get(tool_frame)
+    prog = progs.get((tool_frame, batch_last))
     if prog is None:
         f = chain._fields
         key = (
@@ -64,10 +66,11 @@ def _program(chain: Chain, tool_frame: bool) -> SoAProgram:
             _base_z(chain),
             chain.base_t is None and (chain.base_c is None or not chain.base_c[:3, 3].any()),
             tool_frame,
+            batch_last,
         )
         prog = _by_structure.get(key)
         if prog is not None:
-            progs[tool_frame] = prog
+            progs[(tool_frame, batch_last)] = prog
             return prog
         prog = generate_jacobian(
             modified=chain.modified,
@@ -80,6 +83,7 @@ def _program(chain: Chain, tool_frame: bool) -> SoAProgram:
             base_entries=chain._base_entries,
             tool_entries=chain._tool_entries,
             tool_frame=tool_frame,
+            batch_last=batch_last,
             base_z=_base_z(chain),
             base_at_origin=chain.base_t is None
             and (chain.base_c is None or not chain.base_c[:3, 3].any()),
@@ -87,7 +91,7 @@ def _program(chain: Chain, tool_frame: bool) -> SoAProgram:
         if len(_by_structure) >= 512:  # bounded: drop the oldest entry
             _by_structure.pop(next(iter(_by_structure)))
         _by_structure[key] = prog
-        progs[tool_frame] = prog
+        progs[(tool_frame, batch_last)] = prog
     return prog
 
 
@@ -162,7 +166,7 @@ def jacobian(
             return _jacobian_small(chain, q.reshape(B, n), tool_frame).reshape(*batch, 6, n)
     else:
         batch = torch.broadcast_shapes(q.shape[:-1], chain.param_batch_shape())
-    if is_compiling() and tool_frame not in _programs.get(chain, {}):
+    if is_compiling() and (tool_frame, False) not in _programs.get(chain, {}):
         # code generation (exec) cannot be traced: the frames path, until a first eager call
         return _jacobian_frames(robot, q, tool_frame)
     B = math.prod(batch)
@@ -197,6 +201,29 @@ def jacobian(
         cs = (cq[:, k : k + m], sq[:, k : k + m])
         fn(qT[:, k : k + m], Pk, BTk, TTk, consts, m, out=out[k : k + m], CS=cs)
     return out.reshape(shape)
+
+
+def jacobian_batch_last(robot: DHRobot, qT: torch.Tensor) -> torch.Tensor:
+    """World-frame Jacobian in batch-last layout, for inner loops (no grad, no checks).
+
+    Args:
+        robot: A robot whose parameters, base and tool are constants.
+        qT: Joint values, (n, B) contiguous.
+
+    Returns:
+        (6, n, B) contiguous: ``J[r, i, b]`` is row r, joint i of configuration b.
+    """
+    chain = robot._chain
+    n, B = qT.shape
+    if not chain.constant:  # tensor parameters: the general path
+        return jacobian(robot, qT.t(), check=False).permute(1, 2, 0).contiguous()
+    qT = qT.contiguous()
+    if B <= SMALL_BATCH:
+        J = _jacobian_small(chain, qT.t(), False)  # (B, 6, n)
+        return J.permute(1, 2, 0).contiguous()
+    fn = _program(chain, False, batch_last=True).fn
+    out = fn(qT, [], None, None, _consts(chain, qT), B)
+    return out.view(6, n, B)
 
 
 def _jacobian_small(chain: Chain, q: torch.Tensor, tool_frame: bool) -> torch.Tensor:

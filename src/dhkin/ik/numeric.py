@@ -33,6 +33,7 @@ import torch
 
 from .._checks import as_float_tensor, check_last_dims
 from ..errors import InputShapeError, InputValueError
+from ..jacobian import jacobian_batch_last
 from ._errors import reported_errors
 from ._result import IKResult
 
@@ -536,10 +537,9 @@ class _Runner:
     def step(self, q: torch.Tensor, e: torch.Tensor, E: torch.Tensor) -> torch.Tensor:
         """One damped least-squares step from ``q`` (n, B) with error ``e`` (m, B)."""
         robot, sw = self.robot, self.sw
-        m, B = e.shape
+        m = e.shape[0]
         n = robot.n
-        Jr = robot.jacobian(q.t(), check=False)  # (B, 6, n)
-        J = Jr.reshape(B, 6 * n)[:, : m * n].t().contiguous().view(m, n, B)
+        J = jacobian_batch_last(robot, q)[:m]  # (m, n, B)
         if sw is not None:
             J *= sw[:, :, None]
         lam = (E * self.damping).add_(self.min_damping)
