@@ -315,3 +315,16 @@ def test_error_bad_link_fields() -> None:
 
 def test_errors_are_value_errors() -> None:
     assert issubclass(dhkin.DHKinError, ValueError)
+
+
+@pytest.mark.parametrize("modified", [False, True])
+def test_large_batch_backward_equals_plain_autograd(modified) -> None:
+    """Above CHUNK the backward is the generated VJP; it equals autograd through the recursion."""
+    robot = mixed_robot(modified)
+    q = (torch.rand(fkmod.CHUNK + 7, robot.n, dtype=torch.float64) * 4 - 2).requires_grad_()
+    G = torch.randn(q.shape[0], 4, 4, dtype=torch.float64)
+    (robot.fk(q) * G).sum().backward()
+    plain = robot.replace(d=robot.d.clone().requires_grad_())  # tensor parameter: plain autograd
+    q2 = q.detach().clone().requires_grad_()
+    (plain.fk(q2) * G).sum().backward()
+    torch.testing.assert_close(q.grad, q2.grad, atol=1e-12, rtol=0)

@@ -17,6 +17,8 @@ from typing import TYPE_CHECKING, Any
 
 import torch
 
+from .fk import CHUNK
+
 if TYPE_CHECKING:
     from .dh import DHRobot
 
@@ -35,13 +37,42 @@ class _FK(torch.autograd.Function):
     @staticmethod
     def backward(ctx: Any, G: torch.Tensor) -> tuple[torch.Tensor, None]:
         q, T = ctx.saved_tensors
-        from .jacobian import jacobian
+        robot = ctx.robot
+        n = q.shape[-1]
+        B = q.numel() // n
+        if B <= CHUNK or torch.is_grad_enabled():  # small, or double backward: Jᵀ g
+            from .jacobian import jacobian
 
-        J = jacobian(ctx.robot, q, check=False)  # (..., 6, n)
-        # w = vee-part of R G_Rᵀ = sum over columns k of R[:, k] × G_R[:, k]
-        w = torch.linalg.cross(T[..., :3, :3], G[..., :3, :3], dim=-2).sum(dim=-1)
-        g = torch.cat((G[..., :3, 3], w), dim=-1)  # (..., 6)
-        return (J * g.unsqueeze(-1)).sum(dim=-2), None
+            # w = vee-part of R G_Rᵀ = sum over columns k of R[:, k] × G_R[:, k]
+            w = torch.linalg.cross(T[..., :3, :3], G[..., :3, :3], dim=-2).sum(dim=-1)
+
+            J = jacobian(robot, q, check=False)  # (..., 6, n)
+            g = torch.cat((G[..., :3, 3], w), dim=-1)  # (..., 6)
+            return (J * g.unsqueeze(-1)).sum(dim=-2), None
+        # large first-order backward: the generated VJP, chunk by chunk, no (B, 6, n) Jacobian;
+        # everything in (rows, B) layout, w by components (see the module docstring)
+        fn = robot._chain.vjp_program().fn
+        qT = q.reshape(B, n).t().contiguous()
+        RT = T.reshape(B, 16).t()[:12].contiguous()  # rows 4 i + j of the top 3x4 block
+        GT = G.reshape(B, 16).t()[:12].contiguous()
+        R = [RT[4 * i : 4 * i + 3] for i in range(3)]  # row i of R: (3, B)
+        Gr = [GT[4 * i : 4 * i + 3] for i in range(3)]
+        GW = torch.stack(
+            [
+                (torch.addcmul(R[i] * Gr[j], R[j], Gr[i], value=-1.0)).sum(dim=0)
+                for i, j in ((1, 2), (2, 0), (0, 1))
+            ]
+        )
+        GV = GT[3::4].contiguous()  # (3, B): the translation column
+        consts = robot._chain._consts(qT)[:6]
+        C, S = qT.cos(), qT.sin()
+        out = torch.empty((B, n), dtype=q.dtype, device=q.device)
+        for k in range(0, B, CHUNK):
+            sl = slice(k, min(B, k + CHUNK))
+            m = sl.stop - k
+            cs = (C[:, sl], S[:, sl])
+            out[sl] = fn(qT[:, sl], [], None, None, consts, m, GV[:, sl], GW[:, sl], cs)
+        return out.reshape(q.shape), None
 
 
 def fk_closed_form_grad(robot: DHRobot, q: torch.Tensor) -> torch.Tensor:

@@ -150,6 +150,7 @@ class Chain:
             self._tool_entries = [[float(v) for v in row] for row in self.tool_c[:3]]
         self.constant = not self.tensors and self.base_t is None and self.tool_t is None
         self._programs: dict[bool, SoAProgram] = {}
+        self._programs_vjp: SoAProgram | None = None
         for all_frames in (False, True):  # generated eagerly: torch.compile can't trace exec
             self._program(all_frames)
         self._cache: dict[tuple[torch.dtype, torch.device], tuple[torch.Tensor, ...]] = {}
@@ -227,6 +228,26 @@ class Chain:
                 _PROGRAMS.pop(next(iter(_PROGRAMS)))
             _PROGRAMS[key] = prog
             self._programs[all_frames] = prog
+        return prog
+
+    def vjp_program(self) -> SoAProgram:
+        """The generated FK vector-Jacobian product (constant parameters; see _soa_vjp)."""
+        prog = self._programs_vjp
+        if prog is None:
+            from ._soa_vjp import generate_vjp
+
+            f = self._fields
+            prog = generate_vjp(
+                modified=self.modified,
+                revolute=self.revolute,
+                theta=f["theta"],
+                d=f["d"],
+                a=f["a"],
+                alpha=f["alpha"],
+                offset=f["offset"],
+                tool_entries=self._tool_entries,
+            )
+            self._programs_vjp = prog
         return prog
 
     def param_batch_shape(self) -> torch.Size:
