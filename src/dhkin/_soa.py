@@ -19,7 +19,7 @@ from typing import cast
 
 import torch
 
-__all__ = ["SoAProgram", "generate", "recurse"]
+__all__ = ["SoAProgram", "build", "generate", "recurse"]
 
 _SNAP = 1e-15  # |cos|, |sin| of a constant angle below this are exact zeros (cos(pi/2) = 6e-17)
 
@@ -248,17 +248,43 @@ def generate(
     )
     g.lines.append("    out[:, :, 3, :] = BOTTOM")
     g.lines.append(f"    out[:, :, :3, :].copy_({top})")
-    ret = "    return out"
-    body = "\n".join(_free_dead(g.lines, ret))
-    uses_cq = "CQ[" in body or "CQ[" in ret
-    src = (
-        "def fk_soa(qT, P, BT, TT, consts, B, CS=None, out=None):\n"
-        "    X0, Y0, Z0, O0, ZERO, ONE = consts\n"
-        "    BOTTOM = torch.stack((ZERO, ZERO, ZERO, ONE))\n"
-        + ("    CQ, SQ = (qT.cos(), qT.sin()) if CS is None else CS\n" if uses_cq else "")
-        + f"{body}\n{ret}\n"
+    return build(
+        "fk_soa(qT, P, BT, TT, consts, B, CS=None, out=None)",
+        ["X0, Y0, Z0, O0, ZERO, ONE = consts", "BOTTOM = torch.stack((ZERO, ZERO, ZERO, ONE))"],
+        g.lines,
+        "    return out",
+        f"fk n={n}",
     )
-    namespace: dict[str, object] = {"torch": torch}
-    exec(compile(src, f"<dhkin fk n={n}>", "exec"), namespace)
-    fn = cast("Callable[..., torch.Tensor]", namespace["fk_soa"])
-    return SoAProgram(fn=fn, source=src)
+
+
+def build(
+    signature: str,
+    prologue: Sequence[str],
+    lines: list[str],
+    ret: str,
+    label: str,
+    namespace: dict[str, object] | None = None,
+) -> SoAProgram:
+    """Assemble, compile and wrap a generated function (shared by every generator).
+
+    Args:
+        signature: ``name(args)`` of the function.
+        prologue: Statements before the body (unpacking the constants, ...).
+        lines: The body's statements (indented by four spaces); dead temporaries are freed.
+        ret: The return statement.
+        label: Name of the code object (shown in tracebacks).
+        namespace: Extra globals of the generated code (``torch`` is always there).
+
+    Returns:
+        The program. ``CQ``/``SQ`` (cos/sin of the joints) are defined when the body uses them,
+        from the optional ``CS`` argument or computed once.
+    """
+    body = "\n".join(_free_dead(lines, ret))
+    head = "".join(f"    {line}\n" for line in prologue)
+    if "CQ[" in body or "CQ[" in ret:
+        head += "    CQ, SQ = (qT.cos(), qT.sin()) if CS is None else CS\n"
+    src = f"def {signature}:\n{head}{body}\n{ret}\n"
+    scope: dict[str, object] = {"torch": torch, **(namespace or {})}
+    exec(compile(src, f"<dhkin {label}>", "exec"), scope)
+    name = signature.split("(", 1)[0]
+    return SoAProgram(fn=cast("Callable[..., torch.Tensor]", scope[name]), source=src)

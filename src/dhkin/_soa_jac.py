@@ -22,13 +22,10 @@ The result is straight-line Python returning ``(B, 6 n)``, rows of ``J`` in row-
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import cast
 
-import torch
-
-from ._soa import Coef, Col, SoAProgram, _free_dead, _Gen, _neg, recurse
+from ._soa import Coef, Col, SoAProgram, _Gen, _neg, build, recurse
 
 __all__ = ["generate_jacobian"]
 
@@ -400,17 +397,14 @@ def generate_jacobian(
             entries.append(expr)
     dim = 0 if batch_last else -1  # (6 n, B) or (B, 6 n)
     ret = f"    return torch.stack(({', '.join(entries)},), dim={dim}, out=out)"
-    body = "\n".join(_free_dead(_live(g.lines, ret), ret))
-    uses_cq = "CQ[" in body
-    src = (
-        "def jac_soa(qT, P, BT, TT, consts, B, out=None, CS=None):\n"
-        "    X0, Y0, Z0, O0, ZERO, ONE, R0, R1, R2 = consts\n"
-        "    ZERO = ZERO.expand(B)\n"
-        "    ONE = ONE.expand(B)\n"
-        + ("    CQ, SQ = (qT.cos(), qT.sin()) if CS is None else CS\n" if uses_cq else "")
-        + f"{body}\n{ret}\n"
+    return build(
+        "jac_soa(qT, P, BT, TT, consts, B, out=None, CS=None)",
+        [
+            "X0, Y0, Z0, O0, ZERO, ONE, R0, R1, R2 = consts",
+            "ZERO = ZERO.expand(B)",
+            "ONE = ONE.expand(B)",
+        ],
+        _live(g.lines, ret),
+        ret,
+        f"jacobian n={n}",
     )
-    namespace: dict[str, object] = {"torch": torch}
-    exec(compile(src, f"<dhkin jacobian n={n}>", "exec"), namespace)
-    fn = cast("Callable[..., torch.Tensor]", namespace["jac_soa"])
-    return SoAProgram(fn=fn, source=src)

@@ -9,12 +9,11 @@ point. This is ``Jᵀ (g_v, g_w)`` without materialising the (B, 6, n) Jacobian:
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from typing import cast
+from collections.abc import Sequence
 
 import torch
 
-from ._soa import Coef, Col, SoAProgram, _free_dead, _Gen, recurse
+from ._soa import Coef, Col, SoAProgram, _Gen, build, recurse
 
 __all__ = ["cross_rows", "generate_vjp"]
 
@@ -77,14 +76,11 @@ def generate_vjp(
         gi = g.let(f"({zt} * {u}).sum(dim=0)")
         grads.append(gi if zs == 1.0 else g.let(f"{gi} * {zs!r}"))
     ret = f"    return torch.stack(({', '.join(grads)},), dim=-1)"
-    body = "\n".join(_free_dead(g.lines, ret))
-    uses_cq = "CQ[" in body
-    src = (
-        "def vjp_soa(qT, P, BT, TT, consts, B, GV, GW, CS=None):\n"
-        "    X0, Y0, Z0, O0, ZERO, ONE = consts\n"
-        + ("    CQ, SQ = (qT.cos(), qT.sin()) if CS is None else CS\n" if uses_cq else "")
-        + f"{body}\n{ret}\n"
+    return build(
+        "vjp_soa(qT, P, BT, TT, consts, B, GV, GW, CS=None)",
+        ["X0, Y0, Z0, O0, ZERO, ONE = consts"],
+        g.lines,
+        ret,
+        f"fk vjp n={len(revolute)}",
+        {"_cross": cross_rows},
     )
-    namespace: dict[str, object] = {"torch": torch, "_cross": cross_rows}
-    exec(compile(src, f"<dhkin fk vjp n={len(revolute)}>", "exec"), namespace)
-    return SoAProgram(fn=cast("Callable[..., torch.Tensor]", namespace["vjp_soa"]), source=src)
