@@ -23,12 +23,11 @@ import numpy as np
 import torch
 
 from ._checks import is_compiling
-from ._soa import Coef, SoAProgram, generate
+from ._soa import Coef, SoAProgram, cached, cos_sin_const, generate
 from .links import Link, Param
 
 __all__ = ["Chain", "dh_modified", "dh_standard"]
 
-_SNAP = 1e-15  # |cos|, |sin| of a constant angle below this are exact zeros (cos(pi/2) = 6e-17)
 SMALL_BATCH = 16  # at most this many configurations take the matrix path
 CHUNK = 16384  # configurations per cache-sized block of the no-grad path
 
@@ -80,14 +79,9 @@ def dh_modified(
     return torch.stack(rows, dim=-1).reshape(*ct.shape, 4, 4)
 
 
-def _cs(angle: float) -> tuple[float, float]:
-    c, s = math.cos(angle), math.sin(angle)
-    return (0.0 if abs(c) < _SNAP else c), (0.0 if abs(s) < _SNAP else s)
-
-
 def _link_np(modified: bool, ct: float, st: float, d: float, a: float, alpha: float) -> np.ndarray:
     """Top 3x4 block of one link transform, in float64."""
-    ca, sa = _cs(alpha)
+    ca, sa = cos_sin_const(alpha)
     if modified:
         rows = [[ct, -st, 0.0, a], [st * ca, ct * ca, -sa, -sa * d], [st * sa, ct * sa, ca, ca * d]]
     else:
@@ -149,6 +143,14 @@ class Chain:
         elif self.tool_c is not None:
             self._tool_entries = [[float(v) for v in row] for row in self.tool_c[:3]]
         self.constant = not self.tensors and self.base_t is None and self.tool_t is None
+        # what generated code depends on: table floats, tensor names, tensor base/tool names
+        self.structure: tuple[object, ...] = (
+            modified,
+            self.revolute,
+            *(tuple(fields[k]) for k in ("theta", "d", "a", "alpha", "offset")),
+            _freeze(self._base_entries),
+            _freeze(self._tool_entries),
+        )
         self._programs: dict[bool, SoAProgram] = {}
         self._programs_vjp: SoAProgram | None = None
         for all_frames in (False, True):  # generated eagerly: torch.compile can't trace exec
@@ -172,7 +174,7 @@ class Chain:
                 P[i, :3] = _link_np(self.modified, 1.0, 0.0, d, a, alpha) - K[i, :3]
                 Q[i, :3] = _link_np(self.modified, 0.0, 1.0, d, a, alpha) - K[i, :3]
             else:
-                ct, st = _cs(theta)
+                ct, st = cos_sin_const(theta)
                 K[i, :3] = _link_np(self.modified, ct, st, d + off, a, alpha)
                 D[i, :3] = _link_np(self.modified, ct, st, d + off + 1.0, a, alpha) - K[i, :3]
         self._th0_zero = not th0.any()
@@ -200,33 +202,21 @@ class Chain:
         prog = self._programs.get(all_frames)
         if prog is None:
             f = self._fields
-            key = (
-                self.modified,
-                self.revolute,
-                *(tuple(f[k]) for k in ("theta", "d", "a", "alpha", "offset")),
-                _freeze(self._base_entries),
-                _freeze(self._tool_entries),
-                all_frames,
+            prog = cached(
+                ("fk", self.structure, all_frames),
+                lambda: generate(
+                    modified=self.modified,
+                    revolute=self.revolute,
+                    theta=f["theta"],
+                    d=f["d"],
+                    a=f["a"],
+                    alpha=f["alpha"],
+                    offset=f["offset"],
+                    base_entries=self._base_entries,
+                    tool_entries=self._tool_entries,
+                    all_frames=all_frames,
+                ),
             )
-            prog = _PROGRAMS.get(key)
-            if prog is not None:
-                self._programs[all_frames] = prog
-                return prog
-            prog = generate(
-                modified=self.modified,
-                revolute=self.revolute,
-                theta=f["theta"],
-                d=f["d"],
-                a=f["a"],
-                alpha=f["alpha"],
-                offset=f["offset"],
-                base_entries=self._base_entries,
-                tool_entries=self._tool_entries,
-                all_frames=all_frames,
-            )
-            if len(_PROGRAMS) >= 512:  # bounded: drop the oldest entry
-                _PROGRAMS.pop(next(iter(_PROGRAMS)))
-            _PROGRAMS[key] = prog
             self._programs[all_frames] = prog
         return prog
 
@@ -237,15 +227,18 @@ class Chain:
             from ._soa_vjp import generate_vjp
 
             f = self._fields
-            prog = generate_vjp(
-                modified=self.modified,
-                revolute=self.revolute,
-                theta=f["theta"],
-                d=f["d"],
-                a=f["a"],
-                alpha=f["alpha"],
-                offset=f["offset"],
-                tool_entries=self._tool_entries,
+            prog = cached(
+                ("vjp", self.structure),
+                lambda: generate_vjp(
+                    modified=self.modified,
+                    revolute=self.revolute,
+                    theta=f["theta"],
+                    d=f["d"],
+                    a=f["a"],
+                    alpha=f["alpha"],
+                    offset=f["offset"],
+                    tool_entries=self._tool_entries,
+                ),
             )
             self._programs_vjp = prog
         return prog
@@ -339,11 +332,6 @@ class Chain:
         if self.tool_c is not None:
             T = mul(T, tool)
         return T.view(B, 4, 4)
-
-
-# Generated programs by table structure: robot.replace() with tensor parameters (calibration,
-# randomisation) yields the same code, which is then generated once.
-_PROGRAMS: dict[tuple[object, ...], SoAProgram] = {}
 
 
 def _freeze(entries: list[list[Coef]] | None) -> tuple[tuple[Coef, ...], ...] | None:

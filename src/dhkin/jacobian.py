@@ -31,10 +31,10 @@ import numpy as np
 import torch
 
 from ._checks import is_compiling
-from ._soa import SoAProgram
+from ._soa import SoAProgram, cached
 from ._soa_jac import generate_jacobian
 from .errors import InputValueError
-from .fk import Chain, _flat, _freeze
+from .fk import Chain, _flat
 
 if TYPE_CHECKING:
     from .dh import DHRobot
@@ -48,8 +48,6 @@ SMALL_BATCH = 128  # at most this many configurations of a constant robot take t
 _programs: weakref.WeakKeyDictionary[Chain, dict[tuple[bool, bool], SoAProgram]] = (
     weakref.WeakKeyDictionary()
 )
-# by table structure, so robot.replace() with tensor parameters reuses the generated code
-_by_structure: dict[tuple[object, ...], SoAProgram] = {}
 
 
 def _program(chain: Chain, tool_frame: bool, batch_last: bool = False) -> SoAProgram:
@@ -57,40 +55,28 @@ def _program(chain: Chain, tool_frame: bool, batch_last: bool = False) -> SoAPro
     prog = progs.get((tool_frame, batch_last))
     if prog is None:
         f = chain._fields
-        key = (
-            chain.modified,
-            chain.revolute,
-            *(tuple(f[k]) for k in ("theta", "d", "a", "alpha", "offset")),
-            _freeze(chain._base_entries),
-            _freeze(chain._tool_entries),
-            _base_z(chain),
-            chain.base_t is None and (chain.base_c is None or not chain.base_c[:3, 3].any()),
-            tool_frame,
-            batch_last,
+        base_z = _base_z(chain)
+        base_at_origin = chain.base_t is None and (
+            chain.base_c is None or not chain.base_c[:3, 3].any()
         )
-        prog = _by_structure.get(key)
-        if prog is not None:
-            progs[(tool_frame, batch_last)] = prog
-            return prog
-        prog = generate_jacobian(
-            modified=chain.modified,
-            revolute=chain.revolute,
-            theta=f["theta"],
-            d=f["d"],
-            a=f["a"],
-            alpha=f["alpha"],
-            offset=f["offset"],
-            base_entries=chain._base_entries,
-            tool_entries=chain._tool_entries,
-            tool_frame=tool_frame,
-            batch_last=batch_last,
-            base_z=_base_z(chain),
-            base_at_origin=chain.base_t is None
-            and (chain.base_c is None or not chain.base_c[:3, 3].any()),
+        prog = cached(
+            ("jacobian", chain.structure, base_z, base_at_origin, tool_frame, batch_last),
+            lambda: generate_jacobian(
+                modified=chain.modified,
+                revolute=chain.revolute,
+                theta=f["theta"],
+                d=f["d"],
+                a=f["a"],
+                alpha=f["alpha"],
+                offset=f["offset"],
+                base_entries=chain._base_entries,
+                tool_entries=chain._tool_entries,
+                tool_frame=tool_frame,
+                batch_last=batch_last,
+                base_z=base_z,
+                base_at_origin=base_at_origin,
+            ),
         )
-        if len(_by_structure) >= 512:  # bounded: drop the oldest entry
-            _by_structure.pop(next(iter(_by_structure)))
-        _by_structure[key] = prog
         progs[(tool_frame, batch_last)] = prog
     return prog
 
