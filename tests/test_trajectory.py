@@ -246,7 +246,9 @@ def test_lspb_limits_never_exceeded_and_joints_arrive_together(data: st.DataObje
     moving = torch.from_numpy(D > 1e-6)
     k = int(torch.searchsorted(tr.t, tr.duration * 0.98))
     assert bool((tr.qd[k].abs() > 0)[moving].all())
-    assert_consistent(tr, 1e-4, 0.02)
+    # a sample interval that straddles an acceleration switch (+a to -a at most) integrates
+    # with an error up to 2 amax dt
+    assert_consistent(tr, 1e-4, 2.0 * float(amax.max()) * 0.005 + 1e-9)
     # fixed duration with the same limits (anything longer than the minimum is feasible)
     fixed = lspb(q0, q1, 101, duration=float(tr.duration) * 1.3, vmax=vmax, amax=amax)
     assert bool((fixed.qd.abs() <= vmax).all()) and bool(
