@@ -317,14 +317,25 @@ def test_errors_are_value_errors() -> None:
     assert issubclass(dhkin.DHKinError, ValueError)
 
 
-@pytest.mark.parametrize("modified", [False, True])
-def test_large_batch_backward_equals_plain_autograd(modified) -> None:
-    """Above CHUNK the backward is the generated VJP; it equals autograd through the recursion."""
-    robot = mixed_robot(modified)
-    q = (torch.rand(fkmod.CHUNK + 7, robot.n, dtype=torch.float64) * 4 - 2).requires_grad_()
-    G = torch.randn(q.shape[0], 4, 4, dtype=torch.float64)
-    (robot.fk(q) * G).sum().backward()
+@pytest.mark.parametrize("name", ["mixed_standard", "mixed_modified", "puma560", "panda"])
+@pytest.mark.parametrize("B", [1, 5, fkmod.SMALL_BATCH + 1, fkmod.CHUNK + 7])
+def test_backward_equals_plain_autograd(name, B) -> None:
+    """The closed-form backward (saved frames up to SMALL_BATCH, generated VJP above, chunked
+    above CHUNK) equals plain autograd through the recursion, for a random G and for the
+    stride-0 G of ``fk(q).sum()``."""
+    if name.startswith("mixed"):  # prismatic joints, offsets, base and tool
+        robot = mixed_robot(name == "mixed_modified")
+    else:  # no base: the VJP skips the lever arm of the world origin
+        robot = dhkin.load_robot(name).replace(tool=dhkin_transform(0.01, -0.02, 0.1, 0.3, 0, 0))
+    g = torch.Generator().manual_seed(B)
+    q = (torch.rand(B, robot.n, generator=g, dtype=torch.float64) * 4 - 2).requires_grad_()
+    G = torch.randn(B, 4, 4, generator=g, dtype=torch.float64)
     plain = robot.replace(d=robot.d.clone().requires_grad_())  # tensor parameter: plain autograd
     q2 = q.detach().clone().requires_grad_()
-    (plain.fk(q2) * G).sum().backward()
-    torch.testing.assert_close(q.grad, q2.grad, atol=1e-12, rtol=0)
+    for loss, loss2 in (
+        ((robot.fk(q) * G).sum(), (plain.fk(q2) * G).sum()),
+        (robot.fk(q).sum(), plain.fk(q2).sum()),
+    ):
+        (dq,) = torch.autograd.grad(loss, q)
+        (dq2,) = torch.autograd.grad(loss2, q2)
+        torch.testing.assert_close(dq, dq2, atol=1e-12, rtol=0)

@@ -9,6 +9,10 @@ because a revolute joint moves the pose by ``dR = [z]× R dq``, ``dp = z × (p �
 ``tr(N [z]×) = z · w``. A prismatic joint gives ``dp = z dq`` (its J column is ``(z, 0)``). The
 backward pass is therefore one Jacobian evaluation instead of replaying ~40 elementwise kernels,
 and it is itself differentiable (double backward works), since the Jacobian is.
+
+First-order backward passes take one of two faster routes: up to ``SMALL_BATCH`` configurations
+the forward keeps the link frames of FK's matrix path and the backward is six batched kernels;
+larger batches run the generated VJP (:mod:`dhkin._soa_vjp`) in cache-sized chunks.
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ from typing import TYPE_CHECKING, Any
 
 import torch
 
-from .fk import CHUNK
+from .fk import CHUNK, SMALL_BATCH, Chain
 
 if TYPE_CHECKING:
     from .dh import DHRobot
@@ -28,19 +32,28 @@ __all__ = ["fk_closed_form_grad"]
 class _FK(torch.autograd.Function):
     @staticmethod
     def forward(ctx: Any, q: torch.Tensor, robot: DHRobot) -> torch.Tensor:
+        chain = robot._chain
+        n = chain.n
+        B = q.numel() // n
+        frames = None
         with torch.no_grad():
-            T = robot._chain.frames(q, all_frames=False)
+            if B <= SMALL_BATCH:  # keep the frames: the backward is then a few kernels
+                T, frames = chain.small(q.reshape(B, n), keep_frames=True)
+                T = T.reshape(*q.shape[:-1], 4, 4)
+            else:
+                T = chain.frames(q, all_frames=False)
         ctx.robot = robot
-        ctx.save_for_backward(q, T)
+        ctx.save_for_backward(q, T, frames)
         return T
 
     @staticmethod
     def backward(ctx: Any, G: torch.Tensor) -> tuple[torch.Tensor, None]:
-        q, T = ctx.saved_tensors
+        q, T, frames = ctx.saved_tensors
         robot = ctx.robot
+        chain = robot._chain
         n = q.shape[-1]
         B = q.numel() // n
-        if B <= CHUNK or torch.is_grad_enabled():  # small, or double backward: Jᵀ g
+        if torch.is_grad_enabled():  # double backward: Jᵀ g, differentiable in q
             from .jacobian import jacobian
 
             # w = vee-part of R G_Rᵀ = sum over columns k of R[:, k] × G_R[:, k]
@@ -49,30 +62,39 @@ class _FK(torch.autograd.Function):
             J = jacobian(robot, q, check=False)  # (..., 6, n)
             g = torch.cat((G[..., :3, 3], w), dim=-1)  # (..., 6)
             return (J * g.unsqueeze(-1)).sum(dim=-2), None
-        # large first-order backward: the generated VJP, chunk by chunk, no (B, 6, n) Jacobian;
-        # everything in (rows, B) layout, w by components (see the module docstring)
-        fn = robot._chain.vjp_program().fn
+        if frames is not None:
+            return _vjp_frames(chain, frames, T.reshape(B, 4, 4), G.reshape(B, 4, 4)).reshape(
+                q.shape
+            ), None
+        # the generated VJP, chunk by chunk: no (B, 6, n) Jacobian, G read in place
+        fn = chain.vjp_program().fn
+        G2 = G.reshape(B, 16)
         qT = q.reshape(B, n).t().contiguous()
-        RT = T.reshape(B, 16).t()[:12].contiguous()  # rows 4 i + j of the top 3x4 block
-        GT = G.reshape(B, 16).t()[:12].contiguous()
-        R = [RT[4 * i : 4 * i + 3] for i in range(3)]  # row i of R: (3, B)
-        Gr = [GT[4 * i : 4 * i + 3] for i in range(3)]
-        GW = torch.stack(
-            [
-                (torch.addcmul(R[i] * Gr[j], R[j], Gr[i], value=-1.0)).sum(dim=0)
-                for i, j in ((1, 2), (2, 0), (0, 1))
-            ]
-        )
-        GV = GT[3::4].contiguous()  # (3, B): the translation column
-        consts = robot._chain._consts(qT)[:6]
+        consts = chain._consts(qT)[:6]
         C, S = qT.cos(), qT.sin()
         out = torch.empty((B, n), dtype=q.dtype, device=q.device)
         for k in range(0, B, CHUNK):
             sl = slice(k, min(B, k + CHUNK))
             m = sl.stop - k
-            cs = (C[:, sl], S[:, sl])
-            out[sl] = fn(qT[:, sl], [], None, None, consts, m, GV[:, sl], GW[:, sl], cs)
+            fn(qT[:, sl], [], None, None, consts, m, G2[sl], (C[:, sl], S[:, sl]), out[sl])
         return out.reshape(q.shape), None
+
+
+def _vjp_frames(
+    chain: Chain, frames: torch.Tensor, T: torch.Tensor, G: torch.Tensor
+) -> torch.Tensor:
+    """dL/dq (B, n) from the saved frames (B, n + 1, 4, 4), tool poses and G (B, 4, 4)."""
+    n = chain.n
+    axes = frames[:, 1:] if chain.modified else frames[:, :n]
+    z, origin = axes[..., :3, 2], axes[..., :3, 3]  # (B, n, 3)
+    gv = G[:, None, :3, 3]  # (B, 1, 3)
+    h = torch.linalg.cross(T[:, :3, :], G[:, :3, :], dim=1).sum(dim=-1)  # (B, 3)
+    u = torch.linalg.cross(gv, origin, dim=-1).add_(h[:, None])  # h - origin × g_v
+    grad = (z * u).sum(dim=-1)
+    if not all(chain.revolute):
+        rev = torch.tensor(chain.revolute, device=z.device)
+        grad = torch.where(rev, grad, (z * gv).sum(dim=-1))
+    return grad
 
 
 def fk_closed_form_grad(robot: DHRobot, q: torch.Tensor) -> torch.Tensor:

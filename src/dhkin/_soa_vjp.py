@@ -1,38 +1,32 @@
 """Code generation of the FK vector-Jacobian product for one robot (constant parameters).
 
-For an upstream gradient of the tool pose reduced to ``(g_v, g_w)`` (see
-:mod:`dhkin._fk_autograd`), joint i receives ``z_i · (g_w + p × g_v − o_i × g_v)`` if revolute and
-``z_i · g_v`` if prismatic, where ``z_i``, ``o_i`` are its axis and a point on it and ``p`` the tool
-point. This is ``Jᵀ (g_v, g_w)`` without materialising the (B, 6, n) Jacobian: one D-H recursion
-(the emitter shared with FK) plus five kernels per joint.
+For an upstream gradient ``G = dL/dT`` of the tool pose ``T = [[R, p], [0, 1]]``, joint i
+receives
+
+- revolute: ``z_i · (h − o_i × g_v)``, with ``h = Σ_c T_c × G_c`` over the four top-block columns
+  (``Σ_k R_k × G_k`` is the rotational part, ``p × g_v`` the moment of the translational one);
+- prismatic: ``z_i · g_v``,
+
+where ``z_i``, ``o_i`` are the joint's axis and a point on it, and ``g_v = G_3`` the gradient of
+``p``. This is ``Jᵀ (g_v, w)`` without materialising the (B, 6, n) Jacobian (see
+:mod:`dhkin._fk_autograd`). The program replays the D-H recursion (the emitter shared with FK),
+reads the entries of G as strided ``(B,)`` rows of the ``(B, 16)`` gradient (no transposing copy),
+and emits only ``(B,)`` row kernels after that:
+
+- ``h``: three chains of eight multiply-adds;
+- ``h − o × g_v``: two multiply-adds per row, once per distinct axis point (joints on one wrist
+  centre share it), none for a base at the world origin;
+- the dot product with the axis: three multiply-adds per joint.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 
-import torch
-
 from ._soa import Coef, Col, SoAProgram, _Gen, build, recurse
+from ._soa_jac import Row, _Jac, _live
 
-__all__ = ["cross_rows", "generate_vjp"]
-
-
-def cross_rows(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-    """Cross product of (3, B) columns (or (3, 1) constants), by components.
-
-    ``torch.linalg.cross`` along the leading axis runs a slow generic kernel; six multiplies on
-    contiguous rows are several times faster.
-    """
-    a0, a1, a2 = a.unbind(0)
-    b0, b1, b2 = b.unbind(0)
-    return torch.stack(
-        (
-            torch.addcmul(a1 * b2, a2, b1, value=-1.0),
-            torch.addcmul(a2 * b0, a0, b2, value=-1.0),
-            torch.addcmul(a0 * b1, a1, b0, value=-1.0),
-        )
-    )
+__all__ = ["generate_vjp"]
 
 
 def generate_vjp(
@@ -45,42 +39,76 @@ def generate_vjp(
     alpha: Sequence[Coef],
     offset: Sequence[Coef],
     tool_entries: Sequence[Sequence[Coef]] | None,
+    base_at_origin: bool,
 ) -> SoAProgram:
-    """Generate ``fn(qT, P, BT, TT, consts, B, GV, GW, CS=None) -> (B, n)`` for a constant base.
+    """Generate ``fn(qT, P, BT, TT, consts, B, G2, CS=None, out=None) -> (B, n)``.
 
     Args:
         modified, revolute, theta, d, a, alpha, offset: The table, as for
             :func:`dhkin._soa.generate` (floats only: constant parameters).
         tool_entries: None for no tool, else the tool's 3x4 entries as floats.
+        base_at_origin: The constant base has no translation (``O0`` is zero).
 
     Returns:
-        The program; ``GV`` and ``GW`` are (3, B) and the result is dL/dq, (B, n).
+        The program: ``G2`` is the upstream gradient as (B, 16) (entry ``4 r + c`` is row r,
+        column c; any strides), and the result dL/dq, (B, n), is written into ``out`` if given.
     """
     g = _Gen()
+    jg = _Jac(g)
     frames, _ = recurse(g, modified, revolute, theta, d, a, alpha, offset, None)
     x, y, z, p = frames[-1]
+    cols: list[Col] = [x, y, z, p]
     if tool_entries is not None:
         te = tool_entries
-        p = g.comb([(1.0, p), (te[0][3], x), (te[1][3], y), (te[2][3], z)])
+        cols = [g.comb([(te[0][j], x), (te[1][j], y), (te[2][j], z)]) for j in range(3)]
+        cols.append(g.comb([(1.0, p), (te[0][3], x), (te[1][3], y), (te[2][3], z)]))
+    G = [[g.let(f"G2[:, {4 * r + c}]") for c in range(4)] for r in range(3)]
+    gv = [G[r][3] for r in range(3)]
 
-    def value(col: Col) -> str:
-        t, s = col
-        return t if s == 1.0 else g.let(f"{t} * {s!r}")
+    h: list[str] = []
+    for r in range(3):
+        j, m = (r + 1) % 3, (r + 2) % 3
+        pairs: list[tuple[str, str, float]] = []
+        for c, (t, s) in enumerate(cols):
+            pairs += [(f"{t}[{j}]", G[m][c], s), (f"{t}[{m}]", G[j][c], -s)]
+        row = jg.row_product(pairs)
+        assert row is not None
+        h.append(row[0])
 
-    h = g.let(f"GW + _cross({value(p)}, GV)")
+    levers: dict[Col, list[str]] = {}
+
+    def lever(origin: Col) -> list[str]:
+        """Rows of ``h − origin × g_v``, once per distinct origin."""
+        if origin == ("O0", 1.0) and base_at_origin:
+            return h
+        rows = levers.get(origin)
+        if rows is None:
+            t, s = origin
+            rows = []
+            for r in range(3):
+                j, m = (r + 1) % 3, (r + 2) % 3
+                u = g.let(f"torch.addcmul({h[r]}, {t}[{j}], {gv[m]}, value={-s!r})")
+                rows.append(g.let(f"torch.addcmul({u}, {t}[{m}], {gv[j]}, value={s!r})"))
+            levers[origin] = rows
+        return rows
+
     grads: list[str] = []
     for i, rev in enumerate(revolute):
         k = i + 1 if modified else i
         (zt, zs), origin = frames[k][2], frames[k][3]
-        u = g.let(f"{h} - _cross({value(origin)}, GV)") if rev else "GV"
-        gi = g.let(f"({zt} * {u}).sum(dim=0)")
-        grads.append(gi if zs == 1.0 else g.let(f"{gi} * {zs!r}"))
-    ret = f"    return torch.stack(({', '.join(grads)},), dim=-1)"
+        u = lever(origin) if rev else gv
+        dot: Row = jg.row_product([(f"{zt}[{r}]", u[r], zs) for r in range(3)])
+        assert dot is not None
+        grads.append(dot[0])
+    ret = (
+        f"    if out is None:\n"
+        f"        return torch.stack(({', '.join(grads)},), dim=1)\n"
+        f"    return torch.stack(({', '.join(grads)},), dim=1, out=out)"
+    )
     return build(
-        "vjp_soa(qT, P, BT, TT, consts, B, GV, GW, CS=None)",
+        "vjp_soa(qT, P, BT, TT, consts, B, G2, CS=None, out=None)",
         ["X0, Y0, Z0, O0, ZERO, ONE = consts"],
-        g.lines,
+        _live(g.lines, ret),
         ret,
         f"fk vjp n={len(revolute)}",
-        {"_cross": cross_rows},
     )

@@ -143,6 +143,10 @@ class Chain:
         elif self.tool_c is not None:
             self._tool_entries = [[float(v) for v in row] for row in self.tool_c[:3]]
         self.constant = not self.tensors and self.base_t is None and self.tool_t is None
+        # a constant base without translation: O0 is zero, so lever arms from it are p itself
+        self.base_at_origin = self.base_t is None and (
+            self.base_c is None or not self.base_c[:3, 3].any()
+        )
         # what generated code depends on: table floats, tensor names, tensor base/tool names
         self.structure: tuple[object, ...] = (
             modified,
@@ -228,7 +232,7 @@ class Chain:
 
             f = self._fields
             prog = cached(
-                ("vjp", self.structure),
+                ("vjp", self.structure, self.base_at_origin),
                 lambda: generate_vjp(
                     modified=self.modified,
                     revolute=self.revolute,
@@ -238,6 +242,7 @@ class Chain:
                     alpha=f["alpha"],
                     offset=f["offset"],
                     tool_entries=self._tool_entries,
+                    base_at_origin=self.base_at_origin,
                 ),
             )
             self._programs_vjp = prog
@@ -302,6 +307,18 @@ class Chain:
 
     def _frames_small(self, q: torch.Tensor, all_frames: bool) -> torch.Tensor:
         """Matrix path for (B, n) q with constant parameters: (B, 4, 4) or (B, n + 1, 4, 4)."""
+        T, frames = self.small(q, keep_frames=all_frames)
+        return T if frames is None else frames
+
+    def small(
+        self, q: torch.Tensor, *, keep_frames: bool
+    ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """Matrix path for (B, n) q with constant parameters.
+
+        Returns:
+            The tool poses (B, 4, 4), and with ``keep_frames`` the frames ``base @ A_1 ... A_i``
+            for i = 0..n, (B, n + 1, 4, 4) (no tool), else None.
+        """
         c = self._consts(q)
         K, Pm, Qm, D, th0, base, tool = c[6:]
         B, n = q.shape
@@ -315,23 +332,19 @@ class Chain:
         if B == 1:  # 2-D products are the cheapest kernels at batch 1
             mats = A.view(n, 4, 4).unbind(0)
             mul = torch.mm
-            base, tool = base, tool
         else:
             mats = A.unbind(1)
             mul = torch.bmm
             base, tool = base.expand(B, 4, 4), tool.expand(B, 4, 4)
         T = mats[0] if self.base_c is None else mul(base, mats[0])
-        if all_frames:
-            frames = [base, T]
-            for i in range(1, n):
-                T = mul(T, mats[i])
-                frames.append(T)
-            return torch.stack(frames, dim=-3).view(B, n + 1, 4, 4)
+        frames = [base, T]
         for i in range(1, n):
             T = mul(T, mats[i])
+            frames.append(T)
+        stacked = torch.stack(frames, dim=-3).view(B, n + 1, 4, 4) if keep_frames else None
         if self.tool_c is not None:
             T = mul(T, tool)
-        return T.view(B, 4, 4)
+        return T.view(B, 4, 4), stacked  # T is its own tensor: stack copied the frames
 
 
 def _freeze(entries: list[list[Coef]] | None) -> tuple[tuple[Coef, ...], ...] | None:

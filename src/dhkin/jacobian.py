@@ -56,9 +56,7 @@ def _program(chain: Chain, tool_frame: bool, batch_last: bool = False) -> SoAPro
     if prog is None:
         f = chain._fields
         base_z = _base_z(chain)
-        base_at_origin = chain.base_t is None and (
-            chain.base_c is None or not chain.base_c[:3, 3].any()
-        )
+        base_at_origin = chain.base_at_origin
         prog = cached(
             ("jacobian", chain.structure, base_z, base_at_origin, tool_frame, batch_last),
             lambda: generate_jacobian(
