@@ -1,11 +1,12 @@
 """Closed-form IK speed of dhkin against Robotics Toolbox, measured in one process.
 
 dhkin solves all eight PUMA branches of a batch and validates each of them (reality, joint
-limits, and the FK residual by ``robot.fk`` on the (B * 8, 6) solutions). The peer is Robotics
-Toolbox's ``Puma560.ikine_a``, a per-pose Python solver of one branch (``config="lun"``) that
-also checks its answer by forward kinematics; it is timed on a few hundred poses and
-extrapolated per target. Ratios are rtb's time over dhkin's: per target (rtb solving one branch,
-dhkin eight) and per branch (rtb's per-target time times eight).
+limits, and the FK residual of every branch, by a generated recursion fused with the residual
+test). Large batches run in blocks with one intra-op thread each (``dhkin._parallel``).
+The peer is Robotics Toolbox's ``Puma560.ikine_a``, a per-pose Python solver of one branch
+(``config="lun"``) that also checks its answer by forward kinematics; it is timed on a few
+hundred poses and extrapolated per target. Ratios are rtb's time over dhkin's: per target
+(rtb solving one branch, dhkin eight) and per branch (rtb's per-target time times eight).
 
 Run: ``.venv/bin/python benchmarks/ik_analytic.py`` (``--quick`` for fewer repeats, ``--batch``
 to change the batch). Needs the ``dev`` extra (roboticstoolbox-python).
@@ -135,7 +136,8 @@ def main() -> None:
     verdict = "meets" if worst <= BUDGET_US else "MISSES"
     print(
         f"\nslowest at {threads} threads: {worst:.2f} us per target, {verdict} the budget of "
-        f"{BUDGET_US} us (FK share: robot.fk on the (B*8, 6) solutions alone, for scale; "
+        f"{BUDGET_US} us (FK share: robot.fk of the (B*8, 6) solutions, for scale, over the "
+        "whole solve, whose own validation is a cheaper fused FK residual; "
         "valid: fraction of valid branches; cpu: process CPU time, all threads)"
     )
 

@@ -157,6 +157,7 @@ class Chain:
         )
         self._programs: dict[bool, SoAProgram] = {}
         self._programs_vjp: SoAProgram | None = None
+        self._programs_res: dict[bool, SoAProgram] = {}
         for all_frames in (False, True):  # generated eagerly: torch.compile can't trace exec
             self._program(all_frames)
         self._cache: dict[tuple[torch.dtype, torch.device], tuple[torch.Tensor, ...]] = {}
@@ -246,6 +247,30 @@ class Chain:
                 ),
             )
             self._programs_vjp = prog
+        return prog
+
+    def residual_program(self, pose: bool) -> SoAProgram:
+        """The generated fused FK residual test (constant parameters; see _soa_res)."""
+        prog = self._programs_res.get(pose)
+        if prog is None:
+            from ._soa_res import generate_residual
+
+            f = self._fields
+            prog = cached(
+                ("residual", self.structure, pose),
+                lambda: generate_residual(
+                    modified=self.modified,
+                    revolute=self.revolute,
+                    theta=f["theta"],
+                    d=f["d"],
+                    a=f["a"],
+                    alpha=f["alpha"],
+                    offset=f["offset"],
+                    tool_entries=self._tool_entries,
+                    pose=pose,
+                ),
+            )
+            self._programs_res[pose] = prog
         return prog
 
     def param_batch_shape(self) -> torch.Size:

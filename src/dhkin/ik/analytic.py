@@ -42,6 +42,7 @@ import numpy as np
 import torch
 
 from .._checks import as_float_tensor, check_last_dims, is_compiling
+from .._parallel import run_blocks
 from ..dh import DHRobot
 from ..errors import InputDTypeError, InputShapeError, InputValueError, NoClosedFormError
 from ..fk import dh_standard
@@ -248,8 +249,13 @@ def _fk_ok(
         (k, B) bool, cand and within tolerance.
     """
     n, k, B = q.shape
-    W = _weights(q)
     qf = q.reshape(n, k * B)
+    chain = robot._chain
+    if fk_batch is None and chain.constant:  # the fused recursion and residual
+        fn = chain.residual_program(pose).fn
+        tp, tr = _thresholds(tol)
+        return cand & fn(qf, [], None, None, chain._consts(qf)[:6], k * B, goal, k, tp, tr)
+    W = _weights(q)
     if fk_batch is not None:  # FK broadcasts the parameters' batch: branches first
         T = robot.fk(qf.t().reshape(k, *fk_batch, n), check=False).reshape(k, B, 16)
         return cand & _within(torch.matmul((T[..., :12] - goal).square_(), W), pose, tol)
@@ -268,11 +274,17 @@ def _fk_ok(
     return cand & _within(torch.matmul((T - goal).square_(), W), pose, tol)
 
 
+def _thresholds(tol: float) -> tuple[float, float]:
+    """Bounds of the squared position and Frobenius rotation residuals for ``tol`` (m, rad)."""
+    return tol * tol, 8.0 * math.sin(0.5 * tol) ** 2  # ||R - R_goal||_F = 2√2 sin(angle / 2)
+
+
 def _within(E: Tensor, pose: bool, tol: float) -> Tensor:
     """(..., 2) squared position and rotation residuals -> (...) within tolerance."""
-    ok = E[..., 0] <= tol * tol
-    if pose:  # ||R - R_goal||_F = 2 sqrt(2) sin(angle / 2)
-        ok &= E[..., 1] <= 8.0 * math.sin(0.5 * tol) ** 2
+    tp, tr = _thresholds(tol)
+    ok = E[..., 0] <= tp
+    if pose:
+        ok &= E[..., 1] <= tr
     return ok
 
 
@@ -454,9 +466,7 @@ def analytic(
         q = torch.empty((B, k, robot.n), dtype=goal.dtype, device=goal.device)
         valid = torch.empty((B, k), dtype=torch.bool, device=goal.device)
         inf = torch.empty((B,), dtype=torch.bool, device=goal.device)
-        for i in range(0, B, CHUNK):
-            j = min(B, i + CHUNK)
-            solver(gf[i:j], (q[i:j], valid[i:j], inf[i:j]))
+        run_blocks(lambda i, j: solver(gf[i:j], (q[i:j], valid[i:j], inf[i:j])), B, CHUNK)
         sols = IKSolutions(q=q, valid=valid, infinite=inf, branch=solver.labels)
     return IKSolutions(
         q=sols.q.reshape(*bshape, k, robot.n),

@@ -1,0 +1,83 @@
+"""Code generation of a fused FK residual test for one robot (constant parameters).
+
+Closed-form IK validates every branch by forward kinematics. Writing the ``(k B, 4, 4)`` poses
+and comparing them afterwards costs more than the recursion itself (a transposing copy of the
+output, then a pass over it). This program runs the same structure-of-arrays recursion as
+:func:`dhkin._soa.generate` (base and tool included) and compares each entry of the tool pose
+with the target while it is still in registers' reach: ``(p - p_goal)²`` summed, and the
+Frobenius ``‖R - R_goal‖²`` for pose targets, each against its threshold.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from ._soa import Coef, Col, SoAProgram, _Gen, build, recurse
+
+__all__ = ["generate_residual"]
+
+
+def generate_residual(
+    *,
+    modified: bool,
+    revolute: Sequence[bool],
+    theta: Sequence[Coef],
+    d: Sequence[Coef],
+    a: Sequence[Coef],
+    alpha: Sequence[Coef],
+    offset: Sequence[Coef],
+    tool_entries: Sequence[Sequence[Coef]] | None,
+    pose: bool,
+) -> SoAProgram:
+    """Generate ``fn(qT, P, BT, TT, consts, B, GR, K, TP, TR, CS=None) -> (K, B // K) bool``.
+
+    Args:
+        modified, revolute, theta, d, a, alpha, offset: The table, as for
+            :func:`dhkin._soa.generate` (floats only: constant parameters, constant base).
+        tool_entries: None for no tool, else the tool's 3x4 entries as floats.
+        pose: Test the rotation as well as the position.
+
+    Returns:
+        The program: ``qT`` is (n, K * m), K candidate solutions of m targets each (target j
+        of candidate k is column ``k m + j``); ``GR`` holds the targets' top 3x4 blocks as
+        (m, 12), row-major, any strides; ``TP`` and ``TR`` are the thresholds of the squared
+        position and rotation residuals. The result says which candidates pass both.
+    """
+    g = _Gen()
+    frames, _ = recurse(g, modified, revolute, theta, d, a, alpha, offset, None)
+    x, y, z, p = frames[-1]
+    cols: list[Col] = [x, y, z, p]
+    if tool_entries is not None:
+        te = tool_entries
+        cols = [g.comb([(te[0][j], x), (te[1][j], y), (te[2][j], z)]) for j in range(3)]
+        cols.append(g.comb([(1.0, p), (te[0][3], x), (te[1][3], y), (te[2][3], z)]))
+
+    def residual(which: Sequence[int]) -> str:
+        """Sum over columns ``which`` of the squared differences, as a (K, m) tensor."""
+        acc: str | None = None
+        for c in which:
+            t, s = cols[c]
+            const = t in ("X0", "Y0", "Z0", "O0")  # (3, 1): broadcasts against the targets
+            for r in range(3):
+                row = f"{t}[{r}]" if const else f"{t}[{r}].view(K, -1)"
+                # (s v - goal)² = s² (v - goal / s)²
+                diff = g.let(f"torch.add({row}, GR[:, {4 * r + c}], alpha={-1.0 / s!r})")
+                if acc is None:
+                    acc = g.let(
+                        f"{diff} * {diff}" if s * s == 1.0 else f"{diff} * {diff} * {s * s!r}"
+                    )
+                else:
+                    acc = g.let(f"torch.addcmul({acc}, {diff}, {diff}, value={s * s!r})")
+        assert acc is not None
+        return acc
+
+    ok = g.let(f"{residual([3])} <= TP")
+    if pose:
+        ok = g.let(f"{ok} & ({residual([0, 1, 2])} <= TR)")
+    return build(
+        "res_soa(qT, P, BT, TT, consts, B, GR, K, TP, TR, CS=None)",
+        ["X0, Y0, Z0, O0, ZERO, ONE = consts"],
+        g.lines,
+        f"    return {ok}",
+        f"fk residual n={len(revolute)}",
+    )
