@@ -189,8 +189,12 @@ def _world_columns(
     tool_entries: Sequence[Sequence[Coef]] | None,
     base_z: Sequence[float] | None,
     base_at_origin: bool,
-) -> list[list[Row]]:
-    """Per joint, the six rows of the world-frame column (forward recursion)."""
+) -> tuple[list[list[Row]], list[Col]]:
+    """Per joint, the six rows of the world-frame column, and the tool pose's columns.
+
+    One forward recursion gives both; the pose columns ``x, y, z, p`` cost nothing when
+    unused (dead code is dropped).
+    """
     g = jg.g
     n = len(revolute)
     frames, moves = recurse(g, modified, revolute, theta, d, a, alpha, offset, base_entries)
@@ -231,7 +235,13 @@ def _world_columns(
                 levers[origin] = arm
                 v = jg.const_cross(base_z, arm) if const_axis and base_z else jg.cross(axis, arm)
         columns.append(v + w)
-    return columns
+    te = tool_entries
+    if te is None:
+        pose = [x, y, z, p_tool]
+    else:
+        pose = [g.comb([(te[0][j], x), (te[1][j], y), (te[2][j], z)]) for j in range(3)]
+        pose.append(p_tool)
+    return columns, pose
 
 
 def _tool_columns(
@@ -335,6 +345,7 @@ def generate_jacobian(
     batch_last: bool = False,
     base_z: Sequence[float] | None = None,
     base_at_origin: bool = False,
+    with_pose: bool = False,
 ) -> SoAProgram:
     """Generate the Jacobian function of one chain.
 
@@ -352,6 +363,9 @@ def generate_jacobian(
             axis in the standard convention, whose exact zeros then cost nothing.
         base_at_origin: The constant base has no translation (``O0`` is zero), so lever arms
             from the base origin need no subtraction.
+        with_pose: World frame only: append the tool pose's 12 entries after the Jacobian's
+            rows, position first, then the rotation in row-major order (the recursion is
+            shared, so this costs a few copies instead of a second FK).
 
     Returns:
         The program: ``fn(qT, P, BT, TT, consts, B, out=None, CS=None) -> (B, 6 n)`` with the
@@ -363,10 +377,11 @@ def generate_jacobian(
     g = jg.g
     n = len(revolute)
     table = (modified, revolute, theta, d, a, alpha, offset)
+    pose: list[Col] = []
     if tool_frame:
         columns = _tool_columns(jg, *table, tool_entries=tool_entries)
     else:
-        columns = _world_columns(
+        columns, pose = _world_columns(
             jg,
             *table,
             base_entries=base_entries,
@@ -381,20 +396,24 @@ def generate_jacobian(
         name, expr = line.strip().split(" = ", 1)
         if _FULL.search(expr) or any(t in full for t in _TOK.findall(expr)):
             full.add(name)
+    rows: list[Row] = [columns[i][r] for r in range(6) for i in range(n)]
+    if with_pose:  # p, then R row-major: entry (r, c) is row r of column c
+        if tool_frame:
+            raise ValueError("with_pose: only for the world-frame Jacobian")
+        rows += [(f"{pose[3][0]}[{r}]", pose[3][1]) for r in range(3)]
+        rows += [(f"{pose[c][0]}[{r}]", pose[c][1]) for r in range(3) for c in range(3)]
     entries: list[str] = []
-    for r in range(6):
-        for i in range(n):
-            row = columns[i][r]
-            if row is None:
-                entries.append("ZERO")
-                continue
-            expr, scale = row
-            sized = expr.split("[", 1)[0] in full or bool(_FULL.search(expr))
-            if scale != 1.0:
-                expr = g.let(f"{expr} * {scale!r}")
-            if not sized:
-                expr = g.let(f"{expr}.expand(B)")
-            entries.append(expr)
+    for row in rows:
+        if row is None:
+            entries.append("ZERO")
+            continue
+        expr, scale = row
+        sized = expr.split("[", 1)[0] in full or bool(_FULL.search(expr))
+        if scale != 1.0:
+            expr = g.let(f"{expr} * {scale!r}")
+        if not sized:
+            expr = g.let(f"{expr}.expand(B)")
+        entries.append(expr)
     dim = 0 if batch_last else -1  # (6 n, B) or (B, 6 n)
     ret = f"    return torch.stack(({', '.join(entries)},), dim={dim}, out=out)"
     return build(

@@ -45,20 +45,30 @@ Frame = Literal["base", "tool"]
 CHUNK = 8192  # configurations per cache-sized block of the no-grad path
 SMALL_BATCH = 128  # at most this many configurations of a constant robot take the matrix path
 
-_programs: weakref.WeakKeyDictionary[Chain, dict[tuple[bool, bool], SoAProgram]] = (
+_programs: weakref.WeakKeyDictionary[Chain, dict[tuple[bool, bool, bool], SoAProgram]] = (
     weakref.WeakKeyDictionary()
 )
 
 
-def _program(chain: Chain, tool_frame: bool, batch_last: bool = False) -> SoAProgram:
+def _program(
+    chain: Chain, tool_frame: bool, batch_last: bool = False, with_pose: bool = False
+) -> SoAProgram:
     progs = _programs.setdefault(chain, {})
-    prog = progs.get((tool_frame, batch_last))
+    prog = progs.get((tool_frame, batch_last, with_pose))
     if prog is None:
         f = chain._fields
         base_z = _base_z(chain)
         base_at_origin = chain.base_at_origin
         prog = cached(
-            ("jacobian", chain.structure, base_z, base_at_origin, tool_frame, batch_last),
+            (
+                "jacobian",
+                chain.structure,
+                base_z,
+                base_at_origin,
+                tool_frame,
+                batch_last,
+                with_pose,
+            ),
             lambda: generate_jacobian(
                 modified=chain.modified,
                 revolute=chain.revolute,
@@ -73,9 +83,10 @@ def _program(chain: Chain, tool_frame: bool, batch_last: bool = False) -> SoAPro
                 batch_last=batch_last,
                 base_z=base_z,
                 base_at_origin=base_at_origin,
+                with_pose=with_pose,
             ),
         )
-        progs[(tool_frame, batch_last)] = prog
+        progs[(tool_frame, batch_last, with_pose)] = prog
     return prog
 
 
@@ -150,7 +161,7 @@ def jacobian(
             return _jacobian_small(chain, q.reshape(B, n), tool_frame).reshape(*batch, 6, n)
     else:
         batch = torch.broadcast_shapes(q.shape[:-1], chain.param_batch_shape())
-    if is_compiling() and (tool_frame, False) not in _programs.get(chain, {}):
+    if is_compiling() and (tool_frame, False, False) not in _programs.get(chain, {}):
         # code generation (exec) cannot be traced: the frames path, until a first eager call
         return _jacobian_frames(robot, q, tool_frame)
     B = math.prod(batch)
@@ -208,6 +219,30 @@ def jacobian_batch_last(robot: DHRobot, qT: torch.Tensor) -> torch.Tensor:
     fn = _program(chain, False, batch_last=True).fn
     out = fn(qT, [], None, None, _consts(chain, qT), B)
     return out.view(6, n, B)
+
+
+def jacobian_pose_batch_last(
+    robot: DHRobot, qT: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """World-frame Jacobian and tool pose in batch-last layout, from one recursion.
+
+    Args:
+        robot: The robot.
+        qT: Joint values, (n, B).
+
+    Returns:
+        ``J`` (6, n, B) as :func:`jacobian_batch_last`, the tool position (3, B) and rotation
+        (3, 3, B) (``R[r, c]`` is entry (r, c)) of ``robot.fk``. No grad, no checks.
+    """
+    chain = robot._chain
+    n, B = qT.shape
+    if not chain.constant or B <= SMALL_BATCH:  # the general paths, one after the other
+        J = jacobian_batch_last(robot, qT)
+        Tc = robot.fk(qT.t(), check=False).reshape(B, 16).t()
+        return J, Tc[3:12:4].contiguous(), Tc[:12].reshape(3, 4, B)[:, :3].contiguous()
+    fn = _program(chain, False, batch_last=True, with_pose=True).fn
+    out = fn(qT.contiguous(), [], None, None, _consts(chain, qT), B)
+    return out[: 6 * n].view(6, n, B), out[6 * n : 6 * n + 3], out[6 * n + 3 :].view(3, 3, B)
 
 
 def _jacobian_small(chain: Chain, q: torch.Tensor, tool_frame: bool) -> torch.Tensor:

@@ -2,8 +2,8 @@
 
 :func:`solve` flattens every target into one queue of problems and iterates a *block* of
 active ``(target, seed)`` pairs, at most :data:`BLOCK` of them, sized so that the block's data
-stays in cache. Each iteration evaluates ``robot.fk`` and ``robot.jacobian`` once for the block,
-takes the damped step
+stays in cache. Each iteration evaluates the tool pose and the Jacobian once for the block (one
+generated recursion for both), takes the damped step
 
 ``(Jᵀ W J + λ I) dq = Jᵀ W e``,  ``λ = k E + λ₀``,  ``E = ½ eᵀ W e``
 
@@ -33,7 +33,7 @@ import torch
 
 from .._checks import as_float_tensor, check_last_dims
 from ..errors import InputShapeError, InputValueError
-from ..jacobian import jacobian_batch_last
+from ..jacobian import jacobian_pose_batch_last
 from ._errors import reported_errors
 from ._result import IKResult
 
@@ -44,7 +44,7 @@ __all__ = ["BLOCK", "solve"]
 
 Init = Literal["nearest", "random"]
 
-BLOCK = 2048
+BLOCK = 4096
 """Most (target, seed) pairs iterated together; chosen so that a block's data stays in cache."""
 
 _TWO_PI = 2.0 * math.pi
@@ -56,6 +56,7 @@ _MAX_FANOUT = 16  # at most this many seeds started at once by one restart in th
 _TAIL_FILL = 1.0  # in the tail, restarts fan out to fill this fraction of the block
 _STALL_AFTER = 4  # iterations of an attempt before the no-progress test applies
 _STALL_RATIO = 0.95  # no progress: E above this fraction of E two iterations before
+_GATHER_BELOW = 0.5  # fewer pairs than this fraction go on: gather them before the step
 
 
 @dataclass(frozen=True)
@@ -186,12 +187,19 @@ def _pose_error(
     """
     B = T.shape[0]
     Tc = T.reshape(B, 16).t().contiguous().view(4, 4, B)
-    e = torch.empty((6 if full else 3, B), dtype=T.dtype, device=T.device)
-    ep = torch.sub(goal[:3], Tc[:3, 3], out=e[:3])
+    return _pose_error_rows(Tc[:3, 3], Tc[:3, :3], goal, full)
+
+
+def _pose_error_rows(
+    p: torch.Tensor, R: torch.Tensor, goal: torch.Tensor, full: bool
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """:func:`_pose_error` of poses given as positions (3, B) and rotations (3, 3, B)."""
+    B = p.shape[-1]
+    e = torch.empty((6 if full else 3, B), dtype=p.dtype, device=p.device)
+    ep = torch.sub(goal[:3], p, out=e[:3])
     pos_err = (ep * ep).sum(dim=0).sqrt_()
     if not full:
         return e, pos_err, torch.zeros_like(pos_err)
-    R = Tc[:3, :3]
     Rg = goal[3:].view(3, 3, B)
     # M = R_goal Rᵀ = Σ_k R_goal[:, k] R[:, k]ᵀ, its entries (9, B) in row-major order
     Mx = Rg[:, None, 0] * R[None, :, 0]
@@ -204,7 +212,7 @@ def _pose_error(
     c = Mf[::4].sum(dim=0).sub_(1.0).mul_(0.5)  # cos θ = (tr M − 1) / 2
     s2 = (v * v).sum(dim=0).sqrt_()  # 2 sin θ
     angle = torch.atan2(s2, 2.0 * c)
-    tiny = _near_pi(T.dtype)
+    tiny = _near_pi(p.dtype)
     small = s2 < tiny
     v *= torch.where(small, 0.5, angle / torch.where(small, 1.0, s2))
     near_pi = small & (c < 0.0)
@@ -214,7 +222,7 @@ def _pose_error(
         S = 0.5 * (S + S.transpose(0, 1))
         d = torch.stack((S[0, 0], S[1, 1], S[2, 2]))
         j = d.argmax(dim=0)
-        u = S.permute(2, 0, 1)[torch.arange(i.numel(), device=T.device), :, j].t()
+        u = S.permute(2, 0, 1)[torch.arange(i.numel(), device=p.device), :, j].t()
         u = u - c[i] * torch.nn.functional.one_hot(j, 3).t().to(u.dtype)
         u = u / (u * u).sum(dim=0).sqrt().clamp_min(1e-30)
         sign = torch.where((u * v[:, i]).sum(dim=0) < 0.0, -1.0, 1.0)
@@ -534,12 +542,17 @@ class _Runner:
         self.best_q[:, tb] = q[:, better]
 
     # -------------------------------------------------------------------------- the step
-    def step(self, q: torch.Tensor, e: torch.Tensor, E: torch.Tensor) -> torch.Tensor:
-        """One damped least-squares step from ``q`` (n, B) with error ``e`` (m, B)."""
-        robot, sw = self.robot, self.sw
+    def step(
+        self, q: torch.Tensor, e: torch.Tensor, E: torch.Tensor, J: torch.Tensor
+    ) -> torch.Tensor:
+        """One damped least-squares step from ``q`` (n, B) with error ``e`` (m, B).
+
+        ``J`` is the (6, n, B) Jacobian at ``q``; it is overwritten.
+        """
+        sw = self.sw
         m = e.shape[0]
-        n = robot.n
-        J = jacobian_batch_last(robot, q)[:m]  # (m, n, B)
+        n = self.robot.n
+        J = J[:m]  # (m, n, B)
         if sw is not None:
             J *= sw[:, :, None]
         lam = (E * self.damping).add_(self.min_damping)
@@ -610,8 +623,8 @@ class _Runner:
                 continue
 
             # ---- error at q; record solutions
-            T = robot.fk(q.t(), check=False)
-            e, pos_err, rot_err = _pose_error(T, goal, full)
+            J, p_now, R_now = jacobian_pose_batch_last(robot, q)  # one recursion for both
+            e, pos_err, rot_err = _pose_error_rows(p_now, R_now, goal, full)
             ok = pos_err <= self.pos_tol
             if full:
                 ok &= rot_err <= self.rot_tol
@@ -642,16 +655,24 @@ class _Runner:
                     n_r = t_r.numel()
                     if n_r:
                         self.queue_restarts(t_r, queued >= M, int((~end).sum()), block)
-                keep = (~end).nonzero().squeeze(-1)
-                tgt, q, aux, goal = tgt[keep], q[:, keep], aux[:, keep], goal[:, keep]
-                e, E = e[:, keep], E[keep]
+                keep: torch.Tensor | None = (~end).nonzero().squeeze(-1)
+                assert keep is not None
+                if keep.numel() < _GATHER_BELOW * tgt.numel():  # drop them before the step
+                    tgt, q, aux, goal = tgt[keep], q[:, keep], aux[:, keep], goal[:, keep]
+                    e, E, J = e[:, keep], E[keep], J.index_select(2, keep)
+                    keep = None
+            else:
+                keep = None
             it += 1
             if tgt.numel() == 0:
                 continue
 
-            # ---- step the pairs that go on
-            q = self.step(q, e, E)
+            # ---- step; a few retiring pairs are stepped too and dropped afterwards, since
+            # gathering the (6, n, B) Jacobian along its batch axis costs more than their steps
+            q = self.step(q, e, E, J)
             aux = torch.stack((aux[0] + 1.0, E, aux[1]))
+            if keep is not None:
+                tgt, q, aux, goal = tgt[keep], q[:, keep], aux[:, keep], goal[:, keep]
         return self.best_q, iters
 
     def queue_restarts(self, t_r: torch.Tensor, tail: bool, n_keep: int, block: int) -> None:
