@@ -235,12 +235,10 @@ def _world_columns(
                 levers[origin] = arm
                 v = jg.const_cross(base_z, arm) if const_axis and base_z else jg.cross(axis, arm)
         columns.append(v + w)
-    te = tool_entries
-    if te is None:
-        pose = [x, y, z, p_tool]
-    else:
-        pose = [g.comb([(te[0][j], x), (te[1][j], y), (te[2][j], z)]) for j in range(3)]
-        pose.append(p_tool)
+    pose = [x, y, z, p_tool]
+    if tool_entries is not None:
+        tr = tool_entries
+        pose[:3] = [g.comb([(tr[0][j], x), (tr[1][j], y), (tr[2][j], z)]) for j in range(3)]
     return columns, pose
 
 
