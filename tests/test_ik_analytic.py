@@ -600,3 +600,32 @@ def test_no_closed_form_and_input_errors() -> None:
         analytic(planar([1.0, 1.0]), position=torch.zeros(4))
     # check=False skips the NaN check and still returns (all invalid)
     assert not analytic(robot, torch.full((4, 4), math.nan), check=False).valid.any()
+
+
+@pytest.mark.parametrize("pose", [True, False])
+def test_fused_residual_check_equals_fk_check(pose) -> None:
+    """The generated FK residual test that validates branches decides as robot.fk does."""
+    from dhkin.ik.analytic import _fk_ok, _thresholds
+
+    robot = dhkin.load_robot("puma560_corke").replace(
+        tool=torch.tensor(
+            [[1.0, 0, 0, 0.0], [0, 0, -1.0, 0.05], [0, 1.0, 0, 0.1], [0, 0, 0, 1]],
+            dtype=torch.float64,
+        )
+    )
+    g = torch.Generator().manual_seed(7)
+    k, B, tol = 3, 400, 1e-3
+    q = torch.rand(6, k, B, generator=g, dtype=torch.float64) * 4 - 2
+    T = robot.fk(q.permute(1, 2, 0))  # (k, B, 4, 4)
+    goal = T[0].reshape(B, 16)[:, :12].clone()
+    scale = 10.0 ** (-5.0 + 2.5 * torch.rand(B, 1, generator=g, dtype=torch.float64))
+    goal += scale * torch.randn(B, 12, generator=g, dtype=torch.float64)  # straddles tol
+    cand = torch.rand(k, B, generator=g) < 0.9
+    got = _fk_ok(robot, q, cand, goal, pose, tol, None)
+    E = (T.reshape(k, B, 16)[..., :12] - goal).square()
+    tp, tr = _thresholds(tol)
+    want = cand & (E[..., [3, 7, 11]].sum(-1) <= tp)
+    if pose:
+        want &= E[..., [0, 1, 2, 4, 5, 6, 8, 9, 10]].sum(-1) <= tr
+    assert torch.equal(got, want)
+    assert 0 < int(want.sum()) < int(cand.sum())  # both outcomes occur

@@ -369,3 +369,22 @@ def test_torch_compile_fullgraph_on_a_fresh_robot(frame: Frame) -> None:
         q = torch.rand(2, 150, robot.n, dtype=F64)
         J = f(q)  # traced first: the eager call below generates the code afterwards
         torch.testing.assert_close(J, robot.jacobian(q, frame=frame), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["puma560", "panda", "stanford", "scara"])
+@pytest.mark.parametrize("B", [3, 300])
+def test_jacobian_with_pose_equals_fk_and_jacobian(name, B) -> None:
+    """The fused pose + Jacobian program of numeric IK gives exactly fk and jacobian."""
+    from dhkin.jacobian import jacobian_pose_batch_last
+
+    tool = torch.tensor(
+        [[0.0, -1.0, 0.0, 0.01], [1.0, 0.0, 0.0, 0.02], [0.0, 0.0, 1.0, 0.1], [0, 0, 0, 1]],
+        dtype=torch.float64,
+    )
+    robot = dhkin.load_robot(name).replace(tool=tool)
+    qT = torch.rand(robot.n, B, generator=torch.Generator().manual_seed(B), dtype=torch.float64)
+    J, p, R = jacobian_pose_batch_last(robot, qT)
+    T = robot.fk(qT.t())
+    torch.testing.assert_close(J, robot.jacobian(qT.t()).permute(1, 2, 0), atol=1e-14, rtol=0)
+    torch.testing.assert_close(p, T[:, :3, 3].t(), atol=1e-14, rtol=0)
+    torch.testing.assert_close(R, T[:, :3, :3].permute(1, 2, 0), atol=1e-14, rtol=0)
