@@ -17,7 +17,7 @@ Two evaluation paths give the same result:
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import torch
@@ -155,9 +155,7 @@ class Chain:
             _freeze(self._base_entries),
             _freeze(self._tool_entries),
         )
-        self._programs: dict[bool, SoAProgram] = {}
-        self._programs_vjp: SoAProgram | None = None
-        self._programs_res: dict[bool, SoAProgram] = {}
+        self._programs: dict[tuple[object, ...], SoAProgram] = {}
         for all_frames in (False, True):  # generated eagerly: torch.compile can't trace exec
             self._program(all_frames)
         self._cache: dict[tuple[torch.dtype, torch.device], tuple[torch.Tensor, ...]] = {}
@@ -203,75 +201,56 @@ class Chain:
             self._cache[key] = hit
         return hit
 
-    def _program(self, all_frames: bool) -> SoAProgram:
-        prog = self._programs.get(all_frames)
+    def generated(
+        self, kind: str, make: Callable[..., SoAProgram], **options: object
+    ) -> SoAProgram:
+        """A program generated from this table, memoised per robot and per structure.
+
+        Args:
+            kind: Name of the program family (part of the cache key).
+            make: The generator; it receives the table (``modified``, ``revolute``, ``theta``,
+                ``d``, ``a``, ``alpha``, ``offset``) and ``options`` as keywords.
+            **options: Further keywords of ``make``, hashable (part of the cache key).
+        """
+        key = (kind, *options.items())  # each call site passes its options in one order
+        prog = self._programs.get(key)
         if prog is None:
             f = self._fields
+            table = {k: f[k] for k in ("theta", "d", "a", "alpha", "offset")}
             prog = cached(
-                ("fk", self.structure, all_frames),
-                lambda: generate(
-                    modified=self.modified,
-                    revolute=self.revolute,
-                    theta=f["theta"],
-                    d=f["d"],
-                    a=f["a"],
-                    alpha=f["alpha"],
-                    offset=f["offset"],
-                    base_entries=self._base_entries,
-                    tool_entries=self._tool_entries,
-                    all_frames=all_frames,
-                ),
+                (*key, self.structure),
+                lambda: make(modified=self.modified, revolute=self.revolute, **table, **options),
             )
-            self._programs[all_frames] = prog
+            self._programs[key] = prog
         return prog
+
+    def _program(self, all_frames: bool) -> SoAProgram:
+        return self.generated(
+            "fk",
+            generate,
+            base_entries=_freeze(self._base_entries),
+            tool_entries=_freeze(self._tool_entries),
+            all_frames=all_frames,
+        )
 
     def vjp_program(self) -> SoAProgram:
         """The generated FK vector-Jacobian product (constant parameters; see _soa_vjp)."""
-        prog = self._programs_vjp
-        if prog is None:
-            from ._soa_vjp import generate_vjp
+        from ._soa_vjp import generate_vjp
 
-            f = self._fields
-            prog = cached(
-                ("vjp", self.structure, self.base_at_origin),
-                lambda: generate_vjp(
-                    modified=self.modified,
-                    revolute=self.revolute,
-                    theta=f["theta"],
-                    d=f["d"],
-                    a=f["a"],
-                    alpha=f["alpha"],
-                    offset=f["offset"],
-                    tool_entries=self._tool_entries,
-                    base_at_origin=self.base_at_origin,
-                ),
-            )
-            self._programs_vjp = prog
-        return prog
+        return self.generated(
+            "vjp",
+            generate_vjp,
+            tool_entries=_freeze(self._tool_entries),
+            base_at_origin=self.base_at_origin,
+        )
 
     def residual_program(self, pose: bool) -> SoAProgram:
         """The generated fused FK residual test (constant parameters; see _soa_res)."""
-        prog = self._programs_res.get(pose)
-        if prog is None:
-            from ._soa_res import generate_residual
+        from ._soa_res import generate_residual
 
-            f = self._fields
-            prog = cached(
-                ("residual", self.structure, pose),
-                lambda: generate_residual(
-                    modified=self.modified,
-                    revolute=self.revolute,
-                    theta=f["theta"],
-                    d=f["d"],
-                    a=f["a"],
-                    alpha=f["alpha"],
-                    offset=f["offset"],
-                    tool_entries=self._tool_entries,
-                    pose=pose,
-                ),
-            )
-            self._programs_res[pose] = prog
-        return prog
+        return self.generated(
+            "residual", generate_residual, tool_entries=_freeze(self._tool_entries), pose=pose
+        )
 
     def param_batch_shape(self) -> torch.Size:
         """Broadcast batch shape of the tensor parameters (transforms without matrix dims)."""
