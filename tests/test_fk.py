@@ -233,9 +233,10 @@ def test_gradcheck_base_tool() -> None:
     assert torch.autograd.gradcheck(lambda b, t: robot.replace(base=b, tool=t).fk(q), (base, tool))
 
 
-def test_double_backward() -> None:
+@pytest.mark.parametrize("B", [2, fkmod.SMALL_BATCH + 4])  # saved frames / saved axes
+def test_double_backward(B) -> None:
     robot = mixed_robot(False)
-    q = torch.rand(2, robot.n, dtype=torch.float64, requires_grad=True)
+    q = torch.rand(B, robot.n, dtype=torch.float64, requires_grad=True)
     assert torch.autograd.gradgradcheck(robot.fk, (q,))
     d = robot.d.clone().requires_grad_()
     assert torch.autograd.gradgradcheck(lambda p: robot.replace(d=p).fk(q.detach()), (d,))

@@ -10,9 +10,11 @@ because a revolute joint moves the pose by ``dR = [z]× R dq``, ``dp = z × (p �
 backward pass is therefore one Jacobian evaluation instead of replaying ~40 elementwise kernels,
 and it is itself differentiable (double backward works), since the Jacobian is.
 
-First-order backward passes take one of two faster routes: up to ``SMALL_BATCH`` configurations
-the forward keeps the link frames of FK's matrix path and the backward is six batched kernels;
-larger batches run the generated VJP (:mod:`dhkin._soa_vjp`) in cache-sized chunks.
+First-order backward passes take faster routes: up to ``SMALL_BATCH`` configurations the forward
+keeps the link frames of FK's matrix path, up to ``CHUNK`` it keeps the joint axes of the
+generated recursion, and the backward is then a few batched kernels; larger batches run the
+generated VJP (:mod:`dhkin._soa_vjp`) in cache-sized chunks, which replays the recursion rather
+than holding ``6 n`` rows per configuration.
 """
 
 from __future__ import annotations
@@ -35,20 +37,23 @@ class _FK(torch.autograd.Function):
         chain = robot._chain
         n = chain.n
         B = q.numel() // n
-        frames = None
+        frames = axes = None
         with torch.no_grad():
             if B <= SMALL_BATCH:  # keep the frames: the backward is then a few kernels
                 T, frames = chain.small(q.reshape(B, n), keep_frames=True)
                 T = T.reshape(*q.shape[:-1], 4, 4)
-            else:
+            elif B <= CHUNK:  # keep the axes of the recursion: the same, in SoA layout
+                T, axes = chain.frames_with_axes(q.reshape(B, n))
+                T = T.reshape(*q.shape[:-1], 4, 4)
+            else:  # replayed by the generated VJP, block by block
                 T = chain.frames(q, all_frames=False)
         ctx.robot = robot
-        ctx.save_for_backward(q, T, frames)
+        ctx.save_for_backward(q, T, frames, axes)
         return T
 
     @staticmethod
     def backward(ctx: Any, G: torch.Tensor) -> tuple[torch.Tensor, None]:
-        q, T, frames = ctx.saved_tensors
+        q, T, frames, axes = ctx.saved_tensors
         robot = ctx.robot
         chain = robot._chain
         n = q.shape[-1]
@@ -66,6 +71,8 @@ class _FK(torch.autograd.Function):
             return _vjp_frames(chain, frames, T.reshape(B, 4, 4), G.reshape(B, 4, 4)).reshape(
                 q.shape
             ), None
+        if axes is not None:
+            return _vjp_axes(chain, axes, G.reshape(B, 16)).t().reshape(q.shape), None
         # the generated VJP, chunk by chunk: no (B, 6, n) Jacobian, G read in place
         fn = chain.vjp_program().fn
         G2 = G.reshape(B, 16)
@@ -78,6 +85,40 @@ class _FK(torch.autograd.Function):
             m = sl.stop - k
             fn(qT[:, sl], [], None, None, consts, m, G2[sl], (C[:, sl], S[:, sl]), out[sl])
         return out.reshape(q.shape), None
+
+
+def _vjp_axes(chain: Chain, axes: torch.Tensor, G: torch.Tensor) -> torch.Tensor:
+    """dL/dq (n, B) from the saved columns (4 + 2 n, 3, B) and G (B, 16), any strides."""
+    n = chain.n
+    cols, z, origin = axes[:4], axes[4 : 4 + n], axes[4 + n :]
+    # (4, 3, B): G's columns, the batch contiguous (one transposing copy of 12 rows: cheaper
+    # than every kernel below reading G with a stride of 16)
+    Gc = G.t()[:12].contiguous().view(3, 4, -1).transpose(0, 1)
+    gv = Gc[3:]  # (1, 3, B)
+    h = _cross(cols, Gc).sum(dim=0)  # (3, B)
+    u = _cross(gv, origin).add_(h)  # h - origin × g_v
+    grad = (z * u).sum(dim=1)
+    if not all(chain.revolute):
+        rev = torch.tensor(chain.revolute, device=z.device)[:, None]
+        grad = torch.where(rev, grad, (z * gv).sum(dim=1))
+    return grad
+
+
+def _cross(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """``a × b`` along dim 1 of (K, 3, B) stacks (broadcast), by components.
+
+    ``torch.linalg.cross`` over a non-trailing axis runs a slow generic kernel.
+    """
+    a0, a1, a2 = a.unbind(1)
+    b0, b1, b2 = b.unbind(1)
+    return torch.stack(
+        (
+            torch.addcmul(a1 * b2, a2, b1, value=-1.0),
+            torch.addcmul(a2 * b0, a0, b2, value=-1.0),
+            torch.addcmul(a0 * b1, a1, b0, value=-1.0),
+        ),
+        dim=1,
+    )
 
 
 def _vjp_frames(

@@ -224,6 +224,7 @@ def generate(
     base_entries: Sequence[Sequence[Coef]] | None,
     tool_entries: Sequence[Sequence[Coef]] | None,
     all_frames: bool,
+    with_axes: bool = False,
 ) -> SoAProgram:
     """Generate the FK function of one chain.
 
@@ -235,9 +236,12 @@ def generate(
             3x4 entries as floats or tensor names.
         tool_entries: None for no tool, else the 3x4 entries as floats or tensor names.
         all_frames: Return every frame (no tool) instead of the tool frame.
+        with_axes: With the tool frame, also return the columns it was copied from and every
+            joint's axis and axis point, ``(4 + 2 n, 3, B)``: the tool's ``x, y, z, p``, then
+            ``z_i`` and ``o_i`` of joints 1..n in the world frame (what the backward needs).
 
     Returns:
-        The program.
+        The program; with ``with_axes`` it returns ``(out, axes)``.
     """
     g = _Gen()
     n = len(revolute)
@@ -255,14 +259,20 @@ def generate(
             cols = new
         out_frames = [cols]
 
+    stacked = [col for fr in out_frames for col in fr]
+    if with_axes:
+        if all_frames:
+            raise ValueError("with_axes: only with the tool frame")
+        axes = [frames[i + 1 if modified else i] for i in range(n)]
+        stacked += [fr[2] for fr in axes] + [fr[3] for fr in axes]
     cols_out: list[str] = []
-    for fr in out_frames:
-        for t, s in fr:
-            v = t if s == 1.0 else g.let(f"{t} * {s!r}")
-            cols_out.append(f"{v}.expand(3, B)")
+    for t, s in stacked:
+        v = t if s == 1.0 else g.let(f"{t} * {s!r}")
+        cols_out.append(f"{v}.expand(3, B)")
     F = len(out_frames)
     # (4F, 3, B) columns -> (B, F, 3, 4) view, copied once into the output's top rows
-    top = g.let(f"torch.stack(({', '.join(cols_out)},)).view({F}, 4, 3, B).permute(3, 0, 2, 1)")
+    allc = g.let(f"torch.stack(({', '.join(cols_out)},))")
+    top = g.let(f"{allc}[:{4 * F}].view({F}, 4, 3, B).permute(3, 0, 2, 1)")
     g.lines.append(
         f"    if out is None:\n"
         f"        out = torch.empty((B, {F}, 4, 4), dtype=ZERO.dtype, device=ZERO.device)"
@@ -273,7 +283,7 @@ def generate(
         "fk_soa(qT, P, BT, TT, consts, B, CS=None, out=None)",
         ["X0, Y0, Z0, O0, ZERO, ONE = consts", "BOTTOM = torch.stack((ZERO, ZERO, ZERO, ONE))"],
         g.lines,
-        "    return out",
+        f"    return out, {allc}" if with_axes else "    return out",
         f"fk n={n}",
     )
 
