@@ -38,15 +38,15 @@ class _FK(torch.autograd.Function):
         n = chain.n
         B = q.numel() // n
         frames = axes = None
-        with torch.no_grad():
-            if B <= SMALL_BATCH:  # keep the frames: the backward is then a few kernels
-                T, frames = chain.small(q.reshape(B, n), keep_frames=True)
-                T = T.reshape(*q.shape[:-1], 4, 4)
-            elif B <= CHUNK:  # keep the axes of the recursion: the same, in SoA layout
-                T, axes = chain.frames_with_axes(q.reshape(B, n))
-                T = T.reshape(*q.shape[:-1], 4, 4)
-            else:  # replayed by the generated VJP, block by block
-                T = chain.frames(q, all_frames=False)
+        # (autograd runs forward without grad)
+        if B <= SMALL_BATCH:  # keep the frames: the backward is then a few kernels
+            T, frames = chain.small(q.reshape(B, n), keep_frames=True)
+            T = T.reshape(*q.shape[:-1], 4, 4)
+        elif B <= CHUNK:  # keep the axes of the recursion: the same, in SoA layout
+            T, axes = chain.frames_with_axes(q.reshape(B, n))
+            T = T.reshape(*q.shape[:-1], 4, 4)
+        else:  # replayed by the generated VJP, block by block
+            T = chain.frames(q, all_frames=False)
         ctx.robot = robot
         ctx.save_for_backward(q, T, frames, axes)
         return T
@@ -87,6 +87,10 @@ class _FK(torch.autograd.Function):
         return out.reshape(q.shape), None
 
 
+_VEE_A = torch.tensor([5, 6, 1])  # entries (1, 2), (2, 0), (0, 1) of a flattened 3x3
+_VEE_B = torch.tensor([7, 2, 3])  # entries (2, 1), (0, 2), (1, 0)
+
+
 def _vjp_axes(chain: Chain, axes: torch.Tensor, G: torch.Tensor) -> torch.Tensor:
     """dL/dq (n, B) from the saved columns (4 + 2 n, 3, B) and G (B, 16), any strides."""
     n = chain.n
@@ -95,7 +99,9 @@ def _vjp_axes(chain: Chain, axes: torch.Tensor, G: torch.Tensor) -> torch.Tensor
     # than every kernel below reading G with a stride of 16)
     Gc = G.t()[:12].contiguous().view(3, 4, -1).transpose(0, 1)
     gv = Gc[3:]  # (1, 3, B)
-    h = _cross(cols, Gc).sum(dim=0)  # (3, B)
+    # h = Σ_c cols_c × G_c = vee(S - Sᵀ) with S = Σ_c cols_c G_cᵀ, (3, 3, B)
+    S = (cols.unsqueeze(2) * Gc.unsqueeze(1)).sum(dim=0).view(9, -1)
+    h = S[_VEE_A] - S[_VEE_B]
     u = _cross(gv, origin).add_(h)  # h - origin × g_v
     grad = (z * u).sum(dim=1)
     if not all(chain.revolute):

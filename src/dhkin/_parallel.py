@@ -2,17 +2,19 @@
 
 Large no-grad batches are processed in cache-sized blocks. Each block is a few dozen
 elementwise kernels of a few thousand elements, which torch would parallelise one kernel at a
-time: every kernel is then a synchronisation of all intra-op threads, and on a machine whose
-cores are shared (or are hyperthread siblings) that costs more than it gains. On the 2-vCPU
-development machine the closed-form IK of 100,000 PUMA targets takes about 3.0 us per target
-with torch's 2 intra-op threads and 2.1 us with 1.
+time: every kernel is then a synchronisation of all intra-op threads, and the kernel waits for
+the slowest of them. Measured on the 2-vCPU development machine (closed-form IK of 100,000 PUMA
+targets): with OpenMP's default busy-waiting, 2 intra-op threads and 1 give about the same time
+(2.2-2.6 us per target); with ``OMP_WAIT_POLICY=PASSIVE``, or with the other core busy, 2
+threads take 3-8 us and 1 thread stays at 2.1-2.5 us.
 
 :func:`run_blocks` therefore runs every block with torch's intra-op threads set to 1, and hands
-the blocks to ``block_workers()`` threads (the caller's among them) that take the next block as
-they finish one, so that a busy core simply processes fewer blocks. The workers release the GIL
-inside each kernel but hold it between kernels, so they scale with physical cores, not logical
-ones: the default is half of ``torch.get_num_threads()`` (at least 1), and the environment
-variable ``DHKIN_BLOCK_WORKERS`` overrides it.
+the blocks to :func:`block_workers` threads (the caller's among them) that take the next block
+as they finish one, so that a busy core simply processes fewer blocks. The workers release the
+GIL inside each kernel but hold it between kernels, so they contend for it: 2 workers on the 2
+vCPUs took 3.0 us per target against 2.3 us for 1. The default is therefore half of
+``torch.get_num_threads()`` (at least 1); the environment variable ``DHKIN_BLOCK_WORKERS``
+overrides it.
 
 While a call runs, ``torch.get_num_threads()`` reads 1 in every thread of the process (torch's
 setting is global); it is restored when the last concurrent call ends.
