@@ -11,10 +11,10 @@ backward pass is therefore one Jacobian evaluation instead of replaying ~40 elem
 and it is itself differentiable (double backward works), since the Jacobian is.
 
 First-order backward passes take faster routes: up to ``SMALL_BATCH`` configurations the forward
-keeps the link frames of FK's matrix path, up to ``CHUNK`` it keeps the joint axes of the
-generated recursion, and the backward is then a few batched kernels; larger batches run the
-generated VJP (:mod:`dhkin._soa_vjp`) in cache-sized chunks, which replays the recursion rather
-than holding ``6 n`` rows per configuration.
+keeps the link frames of FK's matrix path and the backward is a few batched kernels; up to
+``CHUNK`` the generated forward keeps the columns of its recursion that the generated backward
+reads (:func:`dhkin._soa_vjp.generate_fk_saving`); larger batches run the generated VJP, which
+replays the recursion in cache-sized chunks instead of holding those columns.
 """
 
 from __future__ import annotations
@@ -37,23 +37,30 @@ class _FK(torch.autograd.Function):
         chain = robot._chain
         n = chain.n
         B = q.numel() // n
-        frames = axes = None
         # (autograd runs forward without grad)
+        kept: tuple[torch.Tensor, ...] = ()
         if B <= SMALL_BATCH:  # keep the frames: the backward is then a few kernels
             T, frames = chain.small(q.reshape(B, n), keep_frames=True)
-            T = T.reshape(*q.shape[:-1], 4, 4)
-        elif B <= CHUNK:  # keep the axes of the recursion: the same, in SoA layout
-            T, axes = chain.frames_with_axes(q.reshape(B, n))
-            T = T.reshape(*q.shape[:-1], 4, 4)
+            ctx.route = "frames"
+            assert frames is not None
+            kept = (frames,)
+        elif B <= CHUNK:  # keep the recursion's columns that the backward reads
+            fwd, _ = chain.saving_programs()
+            qT = q.reshape(B, n).t().contiguous()
+            out, kept = fwd.fn(qT, [], None, None, chain._consts(qT)[:6], B)
+            T = out.view(B, 4, 4)
+            ctx.route = "saved"
         else:  # replayed by the generated VJP, block by block
             T = chain.frames(q, all_frames=False)
+            ctx.route = "replay"
+        T = T.reshape(*q.shape[:-1], 4, 4)
         ctx.robot = robot
-        ctx.save_for_backward(q, T, frames, axes)
+        ctx.save_for_backward(q, T, *kept)
         return T
 
     @staticmethod
     def backward(ctx: Any, G: torch.Tensor) -> tuple[torch.Tensor, None]:
-        q, T, frames, axes = ctx.saved_tensors
+        q, T, *kept = ctx.saved_tensors
         robot = ctx.robot
         chain = robot._chain
         n = q.shape[-1]
@@ -67,12 +74,14 @@ class _FK(torch.autograd.Function):
             J = jacobian(robot, q, check=False)  # (..., 6, n)
             g = torch.cat((G[..., :3, 3], w), dim=-1)  # (..., 6)
             return (J * g.unsqueeze(-1)).sum(dim=-2), None
-        if frames is not None:
-            return _vjp_frames(chain, frames, T.reshape(B, 4, 4), G.reshape(B, 4, 4)).reshape(
-                q.shape
-            ), None
-        if axes is not None:
-            return _vjp_axes(chain, axes, G.reshape(B, 16)).t().reshape(q.shape), None
+        if ctx.route == "frames":
+            (frames,) = kept
+            Tb = T.reshape(B, 4, 4)
+            return _vjp_frames(chain, frames, Tb, G.reshape(B, 4, 4)).reshape(q.shape), None
+        if ctx.route == "saved":
+            _, bwd = chain.saving_programs()
+            grad = bwd.fn(tuple(kept), chain._consts(q)[:6], B, G.reshape(B, 16))
+            return grad.reshape(q.shape), None
         # the generated VJP, chunk by chunk: no (B, 6, n) Jacobian, G read in place
         fn = chain.vjp_program().fn
         G2 = G.reshape(B, 16)
@@ -85,46 +94,6 @@ class _FK(torch.autograd.Function):
             m = sl.stop - k
             fn(qT[:, sl], [], None, None, consts, m, G2[sl], (C[:, sl], S[:, sl]), out[sl])
         return out.reshape(q.shape), None
-
-
-_VEE_A = torch.tensor([5, 6, 1])  # entries (1, 2), (2, 0), (0, 1) of a flattened 3x3
-_VEE_B = torch.tensor([7, 2, 3])  # entries (2, 1), (0, 2), (1, 0)
-
-
-def _vjp_axes(chain: Chain, axes: torch.Tensor, G: torch.Tensor) -> torch.Tensor:
-    """dL/dq (n, B) from the saved columns (4 + 2 n, 3, B) and G (B, 16), any strides."""
-    n = chain.n
-    cols, z, origin = axes[:4], axes[4 : 4 + n], axes[4 + n :]
-    # (4, 3, B): G's columns, the batch contiguous (one transposing copy of 12 rows: cheaper
-    # than every kernel below reading G with a stride of 16)
-    Gc = G.t()[:12].contiguous().view(3, 4, -1).transpose(0, 1)
-    gv = Gc[3:]  # (1, 3, B)
-    # h = Σ_c cols_c × G_c = vee(S - Sᵀ) with S = Σ_c cols_c G_cᵀ, (3, 3, B)
-    S = (cols.unsqueeze(2) * Gc.unsqueeze(1)).sum(dim=0).view(9, -1)
-    h = S[_VEE_A] - S[_VEE_B]
-    u = _cross(gv, origin).add_(h)  # h - origin × g_v
-    grad = (z * u).sum(dim=1)
-    if not all(chain.revolute):
-        rev = torch.tensor(chain.revolute, device=z.device)[:, None]
-        grad = torch.where(rev, grad, (z * gv).sum(dim=1))
-    return grad
-
-
-def _cross(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-    """``a × b`` along dim 1 of (K, 3, B) stacks (broadcast), by components.
-
-    ``torch.linalg.cross`` over a non-trailing axis runs a slow generic kernel.
-    """
-    a0, a1, a2 = a.unbind(1)
-    b0, b1, b2 = b.unbind(1)
-    return torch.stack(
-        (
-            torch.addcmul(a1 * b2, a2, b1, value=-1.0),
-            torch.addcmul(a2 * b0, a0, b2, value=-1.0),
-            torch.addcmul(a0 * b1, a1, b0, value=-1.0),
-        ),
-        dim=1,
-    )
 
 
 def _vjp_frames(

@@ -19,7 +19,17 @@ from typing import cast
 
 import torch
 
-__all__ = ["SoAProgram", "build", "cached", "cos_sin_const", "generate", "recurse"]
+__all__ = [
+    "FK_PROLOGUE",
+    "SoAProgram",
+    "build",
+    "cached",
+    "cos_sin_const",
+    "emit_output",
+    "generate",
+    "recurse",
+    "tool_columns",
+]
 
 _SNAP = 1e-15  # |cos|, |sin| of a constant angle below this are exact zeros (cos(pi/2) = 6e-17)
 
@@ -212,6 +222,43 @@ class SoAProgram:
     source: str
 
 
+def tool_columns(
+    g: _Gen, cols: list[Col], tool_entries: Sequence[Sequence[Coef]] | None
+) -> list[Col]:
+    """The columns ``x, y, z, p`` of the last frame times the tool (the same without one)."""
+    if tool_entries is None:
+        return cols
+    x, y, z, p = cols
+    te = tool_entries
+    new = [g.comb([(te[0][j], x), (te[1][j], y), (te[2][j], z)]) for j in range(3)]
+    new.append(g.comb([(1.0, p), (te[0][3], x), (te[1][3], y), (te[2][3], z)]))
+    return new
+
+
+def emit_output(g: _Gen, out_frames: Sequence[Sequence[Col]]) -> None:
+    """Write frames' columns into ``out`` (B, F, 4, 4), allocated if None (one copy)."""
+    cols_out: list[str] = []
+    for fr in out_frames:
+        for t, s in fr:
+            v = t if s == 1.0 else g.let(f"{t} * {s!r}")
+            cols_out.append(f"{v}.expand(3, B)")
+    F = len(out_frames)
+    # (4F, 3, B) columns -> (B, F, 3, 4) view, copied once into the output's top rows
+    top = g.let(f"torch.stack(({', '.join(cols_out)},)).view({F}, 4, 3, B).permute(3, 0, 2, 1)")
+    g.lines.append(
+        f"    if out is None:\n"
+        f"        out = torch.empty((B, {F}, 4, 4), dtype=ZERO.dtype, device=ZERO.device)"
+    )
+    g.lines.append("    out[:, :, 3, :] = BOTTOM")
+    g.lines.append(f"    out[:, :, :3, :].copy_({top})")
+
+
+FK_PROLOGUE = (
+    "X0, Y0, Z0, O0, ZERO, ONE = consts",
+    "BOTTOM = torch.stack((ZERO, ZERO, ZERO, ONE))",
+)
+
+
 def generate(
     *,
     modified: bool,
@@ -224,7 +271,6 @@ def generate(
     base_entries: Sequence[Sequence[Coef]] | None,
     tool_entries: Sequence[Sequence[Coef]] | None,
     all_frames: bool,
-    with_axes: bool = False,
 ) -> SoAProgram:
     """Generate the FK function of one chain.
 
@@ -236,55 +282,22 @@ def generate(
             3x4 entries as floats or tensor names.
         tool_entries: None for no tool, else the 3x4 entries as floats or tensor names.
         all_frames: Return every frame (no tool) instead of the tool frame.
-        with_axes: With the tool frame, also return the columns it was copied from and every
-            joint's axis and axis point, ``(4 + 2 n, 3, B)``: the tool's ``x, y, z, p``, then
-            ``z_i`` and ``o_i`` of joints 1..n in the world frame (what the backward needs).
 
     Returns:
-        The program; with ``with_axes`` it returns ``(out, axes)``.
+        The program.
     """
     g = _Gen()
-    n = len(revolute)
     frames, _ = recurse(g, modified, revolute, theta, d, a, alpha, offset, base_entries)
-    cols = frames[-1]
-
     if all_frames:
-        out_frames = frames
+        emit_output(g, frames)
     else:
-        if tool_entries is not None:
-            x, y, z, p = cols
-            te = tool_entries
-            new = [g.comb([(te[0][j], x), (te[1][j], y), (te[2][j], z)]) for j in range(3)]
-            new.append(g.comb([(1.0, p), (te[0][3], x), (te[1][3], y), (te[2][3], z)]))
-            cols = new
-        out_frames = [cols]
-
-    stacked = [col for fr in out_frames for col in fr]
-    if with_axes:
-        if all_frames:
-            raise ValueError("with_axes: only with the tool frame")
-        axes = [frames[i + 1 if modified else i] for i in range(n)]
-        stacked += [fr[2] for fr in axes] + [fr[3] for fr in axes]
-    cols_out: list[str] = []
-    for t, s in stacked:
-        v = t if s == 1.0 else g.let(f"{t} * {s!r}")
-        cols_out.append(f"{v}.expand(3, B)")
-    F = len(out_frames)
-    # (4F, 3, B) columns -> (B, F, 3, 4) view, copied once into the output's top rows
-    allc = g.let(f"torch.stack(({', '.join(cols_out)},))")
-    top = g.let(f"{allc}[:{4 * F}].view({F}, 4, 3, B).permute(3, 0, 2, 1)")
-    g.lines.append(
-        f"    if out is None:\n"
-        f"        out = torch.empty((B, {F}, 4, 4), dtype=ZERO.dtype, device=ZERO.device)"
-    )
-    g.lines.append("    out[:, :, 3, :] = BOTTOM")
-    g.lines.append(f"    out[:, :, :3, :].copy_({top})")
+        emit_output(g, [tool_columns(g, frames[-1], tool_entries)])
     return build(
         "fk_soa(qT, P, BT, TT, consts, B, CS=None, out=None)",
-        ["X0, Y0, Z0, O0, ZERO, ONE = consts", "BOTTOM = torch.stack((ZERO, ZERO, ZERO, ONE))"],
+        FK_PROLOGUE,
         g.lines,
-        f"    return out, {allc}" if with_axes else "    return out",
-        f"fk n={n}",
+        "    return out",
+        f"fk n={len(revolute)}",
     )
 
 

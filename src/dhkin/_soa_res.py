@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from ._soa import Coef, Col, SoAProgram, _Gen, build, recurse
+from ._soa import Coef, SoAProgram, _Gen, build, recurse, tool_columns
 
 __all__ = ["generate_residual"]
 
@@ -45,12 +45,7 @@ def generate_residual(
     """
     g = _Gen()
     frames, _ = recurse(g, modified, revolute, theta, d, a, alpha, offset, None)
-    x, y, z, p = frames[-1]
-    cols: list[Col] = [x, y, z, p]
-    if tool_entries is not None:
-        te = tool_entries
-        cols = [g.comb([(te[0][j], x), (te[1][j], y), (te[2][j], z)]) for j in range(3)]
-        cols.append(g.comb([(1.0, p), (te[0][3], x), (te[1][3], y), (te[2][3], z)]))
+    cols = tool_columns(g, frames[-1], tool_entries)
 
     def residual(which: Sequence[int]) -> str:
         """Sum over columns ``which`` of the squared differences, as a (K, m) tensor."""

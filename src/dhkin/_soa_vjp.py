@@ -22,46 +22,34 @@ and emits only ``(B,)`` row kernels after that:
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Literal
 
-from ._soa import Coef, Col, SoAProgram, _Gen, build, recurse
-from ._soa_jac import Row, _Jac, _live
+from ._soa import (
+    FK_PROLOGUE,
+    Coef,
+    Col,
+    SoAProgram,
+    _Gen,
+    build,
+    emit_output,
+    recurse,
+    tool_columns,
+)
+from ._soa_jac import _TOK, Row, _Jac, _live
 
-__all__ = ["generate_vjp"]
+__all__ = ["generate_fk_saving", "generate_vjp"]
 
 
-def generate_vjp(
-    *,
+def _emit_vjp(
+    g: _Gen,
+    frames: list[list[Col]],
+    cols: list[Col],
     modified: bool,
     revolute: Sequence[bool],
-    theta: Sequence[Coef],
-    d: Sequence[Coef],
-    a: Sequence[Coef],
-    alpha: Sequence[Coef],
-    offset: Sequence[Coef],
-    tool_entries: Sequence[Sequence[Coef]] | None,
     base_at_origin: bool,
-) -> SoAProgram:
-    """Generate ``fn(qT, P, BT, TT, consts, B, G2, CS=None, out=None) -> (B, n)``.
-
-    Args:
-        modified, revolute, theta, d, a, alpha, offset: The table, as for
-            :func:`dhkin._soa.generate` (floats only: constant parameters).
-        tool_entries: None for no tool, else the tool's 3x4 entries as floats.
-        base_at_origin: The constant base has no translation (``O0`` is zero).
-
-    Returns:
-        The program: ``G2`` is the upstream gradient as (B, 16) (entry ``4 r + c`` is row r,
-        column c; any strides), and the result dL/dq, (B, n), is written into ``out`` if given.
-    """
-    g = _Gen()
+) -> str:
+    """Emit dL/dq from the frames' columns and the tool's ``cols``; return the return statement."""
     jg = _Jac(g)
-    frames, _ = recurse(g, modified, revolute, theta, d, a, alpha, offset, None)
-    x, y, z, p = frames[-1]
-    cols: list[Col] = [x, y, z, p]
-    if tool_entries is not None:
-        te = tool_entries
-        cols = [g.comb([(te[0][j], x), (te[1][j], y), (te[2][j], z)]) for j in range(3)]
-        cols.append(g.comb([(1.0, p), (te[0][3], x), (te[1][3], y), (te[2][3], z)]))
     G = [[g.let(f"G2[:, {4 * r + c}]") for c in range(4)] for r in range(3)]
     gv = [G[r][3] for r in range(3)]
 
@@ -100,15 +88,98 @@ def generate_vjp(
         dot: Row = jg.row_product([(f"{zt}[{r}]", u[r], zs) for r in range(3)])
         assert dot is not None
         grads.append(dot[0])
-    ret = (
+    return (
         f"    if out is None:\n"
         f"        return torch.stack(({', '.join(grads)},), dim=1)\n"
         f"    return torch.stack(({', '.join(grads)},), dim=1, out=out)"
     )
+
+
+def generate_vjp(
+    *,
+    modified: bool,
+    revolute: Sequence[bool],
+    theta: Sequence[Coef],
+    d: Sequence[Coef],
+    a: Sequence[Coef],
+    alpha: Sequence[Coef],
+    offset: Sequence[Coef],
+    tool_entries: Sequence[Sequence[Coef]] | None,
+    base_at_origin: bool,
+) -> SoAProgram:
+    """Generate ``fn(qT, P, BT, TT, consts, B, G2, CS=None, out=None) -> (B, n)``.
+
+    Args:
+        modified, revolute, theta, d, a, alpha, offset: The table, as for
+            :func:`dhkin._soa.generate` (floats only: constant parameters).
+        tool_entries: None for no tool, else the tool's 3x4 entries as floats.
+        base_at_origin: The constant base has no translation (``O0`` is zero).
+
+    Returns:
+        The program: ``G2`` is the upstream gradient as (B, 16) (entry ``4 r + c`` is row r,
+        column c; any strides), and the result dL/dq, (B, n), is written into ``out`` if given.
+    """
+    g = _Gen()
+    frames, _ = recurse(g, modified, revolute, theta, d, a, alpha, offset, None)
+    cols = tool_columns(g, frames[-1], tool_entries)
+    ret = _emit_vjp(g, frames, cols, modified, revolute, base_at_origin)
     return build(
         "vjp_soa(qT, P, BT, TT, consts, B, G2, CS=None, out=None)",
         ["X0, Y0, Z0, O0, ZERO, ONE = consts"],
         _live(g.lines, ret),
         ret,
         f"fk vjp n={len(revolute)}",
+    )
+
+
+def generate_fk_saving(
+    *,
+    modified: bool,
+    revolute: Sequence[bool],
+    theta: Sequence[Coef],
+    d: Sequence[Coef],
+    a: Sequence[Coef],
+    alpha: Sequence[Coef],
+    offset: Sequence[Coef],
+    tool_entries: Sequence[Sequence[Coef]] | None,
+    base_at_origin: bool,
+    part: Literal["forward", "backward"],
+) -> SoAProgram:
+    """One half of an FK whose backward reuses the forward's columns instead of replaying them.
+
+    Both halves come from one emission, so they agree on the names of the saved columns.
+
+    Args:
+        modified, revolute, theta, d, a, alpha, offset, tool_entries, base_at_origin: As for
+            :func:`generate_vjp`.
+        part: ``"forward"``: ``fn(qT, P, BT, TT, consts, B, CS=None, out=None) -> (out,
+            saved)``, FK as :func:`dhkin._soa.generate` plus the tuple of (3, B) columns the
+            backward reads; ``"backward"``: ``fn(S, consts, B, G2, out=None) -> (B, n)``, dL/dq
+            from those columns ``S`` and the gradient ``G2`` as in :func:`generate_vjp`.
+    """
+    g = _Gen()
+    frames, _ = recurse(g, modified, revolute, theta, d, a, alpha, offset, None)
+    cols = tool_columns(g, frames[-1], tool_entries)
+    emit_output(g, [cols])
+    mark = len(g.lines)
+    ret = _emit_vjp(g, frames, cols, modified, revolute, base_at_origin)
+    back = _live(g.lines[mark:], ret)
+    defined = {line.strip().split(" = ", 1)[0] for line in back}
+    used = {t for line in back for t in _TOK.findall(line)} | set(_TOK.findall(ret))
+    saved = sorted(used - defined, key=lambda t: int(t[1:]))
+    bind = f"{', '.join(saved)}, = S" if saved else "del S"
+    if part == "forward":
+        return build(
+            "fk_save(qT, P, BT, TT, consts, B, CS=None, out=None)",
+            FK_PROLOGUE,
+            g.lines[:mark],
+            f"    return out, ({''.join(t + ', ' for t in saved)})",
+            f"fk saving n={len(revolute)}",
+        )
+    return build(
+        "vjp_saved(S, consts, B, G2, out=None)",
+        ["X0, Y0, Z0, O0, ZERO, ONE = consts", bind],
+        back,
+        ret,
+        f"fk vjp from saved n={len(revolute)}",
     )

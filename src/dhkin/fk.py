@@ -233,25 +233,15 @@ class Chain:
             all_frames=all_frames,
         )
 
-    def frames_with_axes(self, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Tool poses and the columns the backward needs, for (B, n) q (constant parameters).
+    def saving_programs(self) -> tuple[SoAProgram, SoAProgram]:
+        """FK that keeps the columns its backward needs, and that backward (see _soa_vjp)."""
+        from ._soa_vjp import generate_fk_saving
 
-        Returns:
-            ``fk(q)`` (B, 4, 4), and (4 + 2 n, 3, B): the tool's ``x, y, z, p``, then every
-            joint's axis ``z_i`` and axis point ``o_i`` in the world frame.
-        """
-        B = q.shape[0]
-        qT = q.t().contiguous()
-        fn = self.generated(
-            "fk",
-            generate,
-            base_entries=_freeze(self._base_entries),
-            tool_entries=_freeze(self._tool_entries),
-            all_frames=False,
-            with_axes=True,
-        ).fn
-        out, axes = fn(qT, [], None, None, self._consts(qT)[:6], B)
-        return out.view(B, 4, 4), axes
+        opts = {"tool_entries": _freeze(self._tool_entries), "base_at_origin": self.base_at_origin}
+        return (
+            self.generated("fk saving", generate_fk_saving, **opts, part="forward"),
+            self.generated("fk saving", generate_fk_saving, **opts, part="backward"),
+        )
 
     def vjp_program(self) -> SoAProgram:
         """The generated FK vector-Jacobian product (constant parameters; see _soa_vjp)."""
