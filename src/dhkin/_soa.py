@@ -15,13 +15,14 @@ import math
 import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import cast
+from typing import NamedTuple, cast
 
 import torch
 
 __all__ = [
     "FK_PROLOGUE",
     "SoAProgram",
+    "Table",
     "build",
     "cached",
     "cos_sin_const",
@@ -132,22 +133,34 @@ def _neg(col: Col) -> Col:
 Move = tuple[Coef, Col]  # a translation: coefficient times an axis column
 
 
+class Table(NamedTuple):
+    """A D-H table as the generators read it.
+
+    Attributes:
+        modified: Modified (Craig) D-H if True, standard otherwise.
+        revolute: Per link, whether the joint is revolute.
+        theta, d, a, alpha, offset: Per link, a float or the name of a tensor (``"P[k]"``).
+    """
+
+    modified: bool
+    revolute: tuple[bool, ...]
+    theta: tuple[Coef, ...]
+    d: tuple[Coef, ...]
+    a: tuple[Coef, ...]
+    alpha: tuple[Coef, ...]
+    offset: tuple[Coef, ...]
+
+
 def recurse(
     g: _Gen,
-    modified: bool,
-    revolute: Sequence[bool],
-    theta: Sequence[Coef],
-    d: Sequence[Coef],
-    a: Sequence[Coef],
-    alpha: Sequence[Coef],
-    offset: Sequence[Coef],
+    table: Table,
     base_entries: Sequence[Sequence[Coef]] | None,
 ) -> tuple[list[list[Col]], list[list[Move]]]:
     """Emit the D-H recursion from the base: every frame's columns and every link's translations.
 
     Args:
         g: The generator to emit into.
-        modified, revolute, theta, d, a, alpha, offset: The table, as for :func:`generate`.
+        table: The D-H table.
         base_entries: None for a constant base (columns ``X0, Y0, Z0, O0``), else its 3x4
             entries as floats or tensor names.
 
@@ -155,6 +168,7 @@ def recurse(
         ``frames``: n + 1 lists of columns ``[x, y, z, p]`` (index 0 the base, index i after
         link i), and per link the translations ``(coef, axis)`` it applied to ``p``.
     """
+    modified, revolute, theta, d, a, alpha, offset = table
     if base_entries is None:
         cols: list[Col] = [("X0", 1.0), ("Y0", 1.0), ("Z0", 1.0), ("O0", 1.0)]
     else:
@@ -260,14 +274,8 @@ FK_PROLOGUE = (
 
 
 def generate(
+    table: Table,
     *,
-    modified: bool,
-    revolute: Sequence[bool],
-    theta: Sequence[Coef],
-    d: Sequence[Coef],
-    a: Sequence[Coef],
-    alpha: Sequence[Coef],
-    offset: Sequence[Coef],
     base_entries: Sequence[Sequence[Coef]] | None,
     tool_entries: Sequence[Sequence[Coef]] | None,
     all_frames: bool,
@@ -275,9 +283,7 @@ def generate(
     """Generate the FK function of one chain.
 
     Args:
-        modified: Modified (Craig) D-H if True, standard otherwise.
-        revolute: Per link, whether the joint is revolute.
-        theta, d, a, alpha, offset: Per link, a float or the name of a tensor (``"P[k]"``).
+        table: The D-H table.
         base_entries: None when the base is constant (its columns come in ``consts``), else the
             3x4 entries as floats or tensor names.
         tool_entries: None for no tool, else the 3x4 entries as floats or tensor names.
@@ -287,7 +293,7 @@ def generate(
         The program.
     """
     g = _Gen()
-    frames, _ = recurse(g, modified, revolute, theta, d, a, alpha, offset, base_entries)
+    frames, _ = recurse(g, table, base_entries)
     if all_frames:
         emit_output(g, frames)
     else:
@@ -297,7 +303,7 @@ def generate(
         FK_PROLOGUE,
         g.lines,
         "    return out",
-        f"fk n={len(revolute)}",
+        f"fk n={len(table.revolute)}",
     )
 
 

@@ -25,7 +25,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from ._soa import Coef, Col, SoAProgram, _Gen, _neg, build, recurse
+from ._soa import Coef, Col, SoAProgram, Table, _Gen, _neg, build, recurse
 
 __all__ = ["generate_jacobian"]
 
@@ -177,13 +177,7 @@ def _live(lines: list[str], ret: str) -> list[str]:
 
 def _world_columns(
     jg: _Jac,
-    modified: bool,
-    revolute: Sequence[bool],
-    theta: Sequence[Coef],
-    d: Sequence[Coef],
-    a: Sequence[Coef],
-    alpha: Sequence[Coef],
-    offset: Sequence[Coef],
+    table: Table,
     *,
     base_entries: Sequence[Sequence[Coef]] | None,
     tool_entries: Sequence[Sequence[Coef]] | None,
@@ -195,9 +189,10 @@ def _world_columns(
     One forward recursion gives both; the pose columns ``x, y, z, p`` cost nothing when
     unused (dead code is dropped).
     """
+    modified, revolute = table.modified, table.revolute
     g = jg.g
     n = len(revolute)
-    frames, moves = recurse(g, modified, revolute, theta, d, a, alpha, offset, base_entries)
+    frames, moves = recurse(g, table, base_entries)
     cols = frames[-1]
 
     x, y, z, p = cols
@@ -244,17 +239,12 @@ def _world_columns(
 
 def _tool_columns(
     jg: _Jac,
-    modified: bool,
-    revolute: Sequence[bool],
-    theta: Sequence[Coef],
-    d: Sequence[Coef],
-    a: Sequence[Coef],
-    alpha: Sequence[Coef],
-    offset: Sequence[Coef],
+    table: Table,
     *,
     tool_entries: Sequence[Sequence[Coef]] | None,
 ) -> list[list[Row]]:
     """Per joint, the six rows of the tool-frame column (backward recursion from the tool)."""
+    modified, revolute, theta, d, a, alpha, offset = table
     g = jg.g
     n = len(revolute)
     # U_n = tool: rotation rows, origin components
@@ -329,14 +319,8 @@ def _tool_columns(
 
 
 def generate_jacobian(
+    table: Table,
     *,
-    modified: bool,
-    revolute: Sequence[bool],
-    theta: Sequence[Coef],
-    d: Sequence[Coef],
-    a: Sequence[Coef],
-    alpha: Sequence[Coef],
-    offset: Sequence[Coef],
     base_entries: Sequence[Sequence[Coef]] | None,
     tool_entries: Sequence[Sequence[Coef]] | None,
     tool_frame: bool,
@@ -348,9 +332,7 @@ def generate_jacobian(
     """Generate the Jacobian function of one chain.
 
     Args:
-        modified: Modified (Craig) D-H if True, standard otherwise.
-        revolute: Per link, whether the joint is revolute.
-        theta, d, a, alpha, offset: Per link, a float or the name of a tensor (``"P[k]"``).
+        table: The D-H table.
         base_entries: None when the base is constant (its columns come in ``consts``), else the
             3x4 entries as floats or tensor names.
         tool_entries: None for no tool, else the 3x4 entries as floats or tensor names.
@@ -373,15 +355,14 @@ def generate_jacobian(
     """
     jg = _Jac(_Gen())
     g = jg.g
-    n = len(revolute)
-    table = (modified, revolute, theta, d, a, alpha, offset)
+    n = len(table.revolute)
     pose: list[Col] = []
     if tool_frame:
-        columns = _tool_columns(jg, *table, tool_entries=tool_entries)
+        columns = _tool_columns(jg, table, tool_entries=tool_entries)
     else:
         columns, pose = _world_columns(
             jg,
-            *table,
+            table,
             base_entries=base_entries,
             tool_entries=tool_entries,
             base_z=base_z,

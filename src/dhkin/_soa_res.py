@@ -12,28 +12,21 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from ._soa import Coef, SoAProgram, _Gen, build, recurse, tool_columns
+from ._soa import Coef, SoAProgram, Table, _Gen, build, recurse, tool_columns
 
 __all__ = ["generate_residual"]
 
 
 def generate_residual(
+    table: Table,
     *,
-    modified: bool,
-    revolute: Sequence[bool],
-    theta: Sequence[Coef],
-    d: Sequence[Coef],
-    a: Sequence[Coef],
-    alpha: Sequence[Coef],
-    offset: Sequence[Coef],
     tool_entries: Sequence[Sequence[Coef]] | None,
     pose: bool,
 ) -> SoAProgram:
     """Generate ``fn(qT, P, BT, TT, consts, B, GR, K, TP, TR, CS=None) -> (K, B // K) bool``.
 
     Args:
-        modified, revolute, theta, d, a, alpha, offset: The table, as for
-            :func:`dhkin._soa.generate` (floats only: constant parameters, constant base).
+        table: The D-H table (floats only: constant parameters; the base is constant).
         tool_entries: None for no tool, else the tool's 3x4 entries as floats.
         pose: Test the rotation as well as the position.
 
@@ -44,7 +37,7 @@ def generate_residual(
         position and rotation residuals. The result says which candidates pass both.
     """
     g = _Gen()
-    frames, _ = recurse(g, modified, revolute, theta, d, a, alpha, offset, None)
+    frames, _ = recurse(g, table, None)
     cols = tool_columns(g, frames[-1], tool_entries)
 
     def residual(which: Sequence[int]) -> str:
@@ -74,5 +67,5 @@ def generate_residual(
         ["X0, Y0, Z0, O0, ZERO, ONE = consts"],
         g.lines,
         f"    return {ok}",
-        f"fk residual n={len(revolute)}",
+        f"fk residual n={len(table.revolute)}",
     )

@@ -29,6 +29,7 @@ from ._soa import (
     Coef,
     Col,
     SoAProgram,
+    Table,
     _Gen,
     build,
     emit_output,
@@ -44,11 +45,11 @@ def _emit_vjp(
     g: _Gen,
     frames: list[list[Col]],
     cols: list[Col],
-    modified: bool,
-    revolute: Sequence[bool],
+    table: Table,
     base_at_origin: bool,
 ) -> str:
     """Emit dL/dq from the frames' columns and the tool's ``cols``; return the return statement."""
+    modified, revolute = table.modified, table.revolute
     jg = _Jac(g)
     G = [[g.let(f"G2[:, {4 * r + c}]") for c in range(4)] for r in range(3)]
     gv = [G[r][3] for r in range(3)]
@@ -96,22 +97,15 @@ def _emit_vjp(
 
 
 def generate_vjp(
+    table: Table,
     *,
-    modified: bool,
-    revolute: Sequence[bool],
-    theta: Sequence[Coef],
-    d: Sequence[Coef],
-    a: Sequence[Coef],
-    alpha: Sequence[Coef],
-    offset: Sequence[Coef],
     tool_entries: Sequence[Sequence[Coef]] | None,
     base_at_origin: bool,
 ) -> SoAProgram:
     """Generate ``fn(qT, P, BT, TT, consts, B, G2, CS=None, out=None) -> (B, n)``.
 
     Args:
-        modified, revolute, theta, d, a, alpha, offset: The table, as for
-            :func:`dhkin._soa.generate` (floats only: constant parameters).
+        table: The D-H table (floats only: constant parameters).
         tool_entries: None for no tool, else the tool's 3x4 entries as floats.
         base_at_origin: The constant base has no translation (``O0`` is zero).
 
@@ -120,27 +114,21 @@ def generate_vjp(
         column c; any strides), and the result dL/dq, (B, n), is written into ``out`` if given.
     """
     g = _Gen()
-    frames, _ = recurse(g, modified, revolute, theta, d, a, alpha, offset, None)
+    frames, _ = recurse(g, table, None)
     cols = tool_columns(g, frames[-1], tool_entries)
-    ret = _emit_vjp(g, frames, cols, modified, revolute, base_at_origin)
+    ret = _emit_vjp(g, frames, cols, table, base_at_origin)
     return build(
         "vjp_soa(qT, P, BT, TT, consts, B, G2, CS=None, out=None)",
         ["X0, Y0, Z0, O0, ZERO, ONE = consts"],
         _live(g.lines, ret),
         ret,
-        f"fk vjp n={len(revolute)}",
+        f"fk vjp n={len(table.revolute)}",
     )
 
 
 def generate_fk_saving(
+    table: Table,
     *,
-    modified: bool,
-    revolute: Sequence[bool],
-    theta: Sequence[Coef],
-    d: Sequence[Coef],
-    a: Sequence[Coef],
-    alpha: Sequence[Coef],
-    offset: Sequence[Coef],
     tool_entries: Sequence[Sequence[Coef]] | None,
     base_at_origin: bool,
     part: Literal["forward", "backward"],
@@ -150,19 +138,18 @@ def generate_fk_saving(
     Both halves come from one emission, so they agree on the names of the saved columns.
 
     Args:
-        modified, revolute, theta, d, a, alpha, offset, tool_entries, base_at_origin: As for
-            :func:`generate_vjp`.
+        table, tool_entries, base_at_origin: As for :func:`generate_vjp`.
         part: ``"forward"``: ``fn(qT, P, BT, TT, consts, B, CS=None, out=None) -> (out,
             saved)``, FK as :func:`dhkin._soa.generate` plus the tuple of (3, B) columns the
             backward reads; ``"backward"``: ``fn(S, consts, B, G2, out=None) -> (B, n)``, dL/dq
             from those columns ``S`` and the gradient ``G2`` as in :func:`generate_vjp`.
     """
     g = _Gen()
-    frames, _ = recurse(g, modified, revolute, theta, d, a, alpha, offset, None)
+    frames, _ = recurse(g, table, None)
     cols = tool_columns(g, frames[-1], tool_entries)
     emit_output(g, [cols])
     mark = len(g.lines)
-    ret = _emit_vjp(g, frames, cols, modified, revolute, base_at_origin)
+    ret = _emit_vjp(g, frames, cols, table, base_at_origin)
     back = _live(g.lines[mark:], ret)
     defined = {line.strip().split(" = ", 1)[0] for line in back}
     used = {t for line in back for t in _TOK.findall(line)} | set(_TOK.findall(ret))
@@ -174,12 +161,12 @@ def generate_fk_saving(
             FK_PROLOGUE,
             g.lines[:mark],
             f"    return out, ({''.join(t + ', ' for t in saved)})",
-            f"fk saving n={len(revolute)}",
+            f"fk saving n={len(table.revolute)}",
         )
     return build(
         "vjp_saved(S, consts, B, G2, out=None)",
         ["X0, Y0, Z0, O0, ZERO, ONE = consts", bind],
         back,
         ret,
-        f"fk vjp from saved n={len(revolute)}",
+        f"fk vjp from saved n={len(table.revolute)}",
     )

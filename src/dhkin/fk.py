@@ -23,7 +23,7 @@ import numpy as np
 import torch
 
 from ._checks import is_compiling
-from ._soa import Coef, SoAProgram, cached, cos_sin_const, generate
+from ._soa import Coef, SoAProgram, Table, cached, cos_sin_const, generate
 from .links import Link, Param
 
 __all__ = ["Chain", "dh_modified", "dh_standard"]
@@ -133,7 +133,11 @@ class Chain:
             f: [name(getattr(link, f)) for link in links]
             for f in ("theta", "d", "a", "alpha", "offset")
         }
-        self._fields = fields
+        self.table = Table(
+            modified,
+            self.revolute,
+            *(tuple(fields[k]) for k in ("theta", "d", "a", "alpha", "offset")),
+        )
         self._base_entries: list[list[Coef]] | None = (
             None if self.base_t is None else [[f"BT[{i}][{j}]" for j in range(4)] for i in range(3)]
         )
@@ -149,9 +153,7 @@ class Chain:
         )
         # what generated code depends on: table floats, tensor names, tensor base/tool names
         self.structure: tuple[object, ...] = (
-            modified,
-            self.revolute,
-            *(tuple(fields[k]) for k in ("theta", "d", "a", "alpha", "offset")),
+            *self.table,
             _freeze(self._base_entries),
             _freeze(self._tool_entries),
         )
@@ -208,19 +210,13 @@ class Chain:
 
         Args:
             kind: Name of the program family (part of the cache key).
-            make: The generator; it receives the table (``modified``, ``revolute``, ``theta``,
-                ``d``, ``a``, ``alpha``, ``offset``) and ``options`` as keywords.
+            make: The generator; it receives :attr:`table` and then ``options`` as keywords.
             **options: Further keywords of ``make``, hashable (part of the cache key).
         """
         key = (kind, *options.items())  # each call site passes its options in one order
         prog = self._programs.get(key)
         if prog is None:
-            f = self._fields
-            table = {k: f[k] for k in ("theta", "d", "a", "alpha", "offset")}
-            prog = cached(
-                (*key, self.structure),
-                lambda: make(modified=self.modified, revolute=self.revolute, **table, **options),
-            )
+            prog = cached((*key, self.structure), lambda: make(self.table, **options))
             self._programs[key] = prog
         return prog
 

@@ -56,7 +56,6 @@ def _program(
     progs = _programs.setdefault(chain, {})
     prog = progs.get((tool_frame, batch_last, with_pose))
     if prog is None:
-        f = chain._fields
         base_z = _base_z(chain)
         base_at_origin = chain.base_at_origin
         prog = cached(
@@ -70,13 +69,7 @@ def _program(
                 with_pose,
             ),
             lambda: generate_jacobian(
-                modified=chain.modified,
-                revolute=chain.revolute,
-                theta=f["theta"],
-                d=f["d"],
-                a=f["a"],
-                alpha=f["alpha"],
-                offset=f["offset"],
+                chain.table,
                 base_entries=chain._base_entries,
                 tool_entries=chain._tool_entries,
                 tool_frame=tool_frame,
