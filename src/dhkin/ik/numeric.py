@@ -1,9 +1,9 @@
 """Batched numeric IK: damped least squares (Levenberg-Marquardt) on the analytic Jacobian.
 
 :func:`solve` flattens every target into one queue of problems and iterates a *block* of
-active ``(target, seed)`` pairs, at most :data:`BLOCK` of them, sized so that the block's data
-stays in cache. Each iteration evaluates the tool pose and the Jacobian once for the block (one
-generated recursion for both), takes the damped step
+active ``(target, seed)`` pairs, at most :data:`BLOCK` of them. Each iteration evaluates the
+tool pose and the Jacobian once for the block (one generated recursion for both), takes the
+damped step
 
 ``(Jᵀ W J + λ I) dq = Jᵀ W e``,  ``λ = k E + λ₀``,  ``E = ½ eᵀ W e``
 
@@ -45,7 +45,9 @@ __all__ = ["BLOCK", "solve"]
 Init = Literal["nearest", "random"]
 
 BLOCK = 4096
-"""Most (target, seed) pairs iterated together; chosen so that a block's data stays in cache."""
+"""Most (target, seed) pairs iterated together. Larger blocks spread each kernel's fixed cost
+over more pairs, smaller ones keep the block's data in cache; on the 2-core development machine
+4096 was 5-10% faster than 2048 and no slower than 8192 (10,000 PUMA targets, one thread)."""
 
 _TWO_PI = 2.0 * math.pi
 _TABLE = 1024  # configurations in the first nearest-neighbour table of init="nearest"
