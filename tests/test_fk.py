@@ -233,8 +233,10 @@ def test_gradcheck_base_tool() -> None:
     assert torch.autograd.gradcheck(lambda b, t: robot.replace(base=b, tool=t).fk(q), (base, tool))
 
 
-@pytest.mark.parametrize("B", [2, fkmod.SMALL_BATCH + 4])  # saved frames / saved axes
+@pytest.mark.parametrize("B", [2, fkmod.SMALL_BATCH + 4])
 def test_double_backward(B) -> None:
+    """With create_graph the backward is Jᵀ g at every batch size (the faster first-order
+    routes are checked against plain autograd in test_backward_equals_plain_autograd)."""
     robot = mixed_robot(False)
     q = torch.rand(B, robot.n, dtype=torch.float64, requires_grad=True)
     assert torch.autograd.gradgradcheck(robot.fk, (q,))
@@ -268,6 +270,19 @@ def test_torch_compile_fullgraph() -> None:
     for B in (4, 100):
         q = torch.rand(B, 6, dtype=torch.float64)
         torch.testing.assert_close(f(q), puma.fk(q), atol=1e-12, rtol=0)
+
+
+@pytest.mark.slow
+def test_torch_compile_backward() -> None:
+    """Gradients through a compiled fk (graph breaks allowed) equal the eager ones."""
+    puma = seed_puma()
+    f = torch.compile(puma.fk)
+    for B in (4, 100):
+        q = torch.rand(B, 6, dtype=torch.float64, requires_grad=True)
+        (g,) = torch.autograd.grad((f(q) ** 2).sum(), q)
+        q2 = q.detach().clone().requires_grad_()
+        (g2,) = torch.autograd.grad((puma.fk(q2) ** 2).sum(), q2)
+        torch.testing.assert_close(g, g2, atol=1e-12, rtol=0)
 
 
 # ------------------------------------------------------------------------ errors

@@ -629,3 +629,19 @@ def test_fused_residual_check_equals_fk_check(pose) -> None:
         want &= E[..., [0, 1, 2, 4, 5, 6, 8, 9, 10]].sum(-1) <= tr
     assert torch.equal(got, want)
     assert 0 < int(want.sum()) < int(cand.sum())  # both outcomes occur
+
+
+def test_fused_residual_check_with_a_constant_tool_point() -> None:
+    """A tool point on the only joint's axis is a constant column; it broadcasts."""
+    from dhkin.ik.analytic import _fk_ok
+
+    tool = torch.eye(4, dtype=torch.float64)
+    tool[2, 3] = 0.1
+    robot = dhkin.DHRobot([dhkin.Revolute()], tool=tool)
+    q = torch.tensor([[[0.0, 1.0, 2.0], [0.5, 1.5, 2.5]]], dtype=torch.float64)  # (1, 2, 3)
+    goal = robot.fk(q[0, 0].unsqueeze(-1)).reshape(3, 16)[:, :12]
+    cand = torch.ones(2, 3, dtype=torch.bool)
+    got = _fk_ok(robot, q, cand, goal, True, 1e-6, None)
+    assert got.tolist() == [[True, True, True], [False, False, False]]  # rotation differs
+    got = _fk_ok(robot, q, cand, goal, False, 1e-6, None)
+    assert got.all()  # the position is the same for every angle

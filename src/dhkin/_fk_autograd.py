@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any
 
 import torch
 
+from ._checks import is_compiling
 from .fk import CHUNK, SMALL_BATCH, Chain
 
 if TYPE_CHECKING:
@@ -39,7 +40,10 @@ class _FK(torch.autograd.Function):
         B = q.numel() // n
         # (autograd runs forward without grad)
         kept: tuple[torch.Tensor, ...] = ()
-        if B <= SMALL_BATCH:  # keep the frames: the backward is then a few kernels
+        if is_compiling():  # nothing kept: the traced backward is the differentiable Jᵀ g
+            T = chain.frames(q, all_frames=False)
+            ctx.route = "jacobian"
+        elif B <= SMALL_BATCH:  # keep the frames: the backward is then a few kernels
             T, frames = chain.small(q.reshape(B, n), keep_frames=True)
             ctx.route = "frames"
             assert frames is not None
@@ -65,7 +69,7 @@ class _FK(torch.autograd.Function):
         chain = robot._chain
         n = q.shape[-1]
         B = q.numel() // n
-        if torch.is_grad_enabled():  # double backward: Jᵀ g, differentiable in q
+        if torch.is_grad_enabled() or ctx.route == "jacobian":  # Jᵀ g, differentiable in q
             from .jacobian import jacobian
 
             # w = vee-part of R G_Rᵀ = sum over columns k of R[:, k] × G_R[:, k]

@@ -16,8 +16,11 @@ vCPUs took 3.0 us per target against 2.3 us for 1. The default is therefore half
 ``torch.get_num_threads()`` (at least 1); the environment variable ``DHKIN_BLOCK_WORKERS``
 overrides it.
 
-While a call runs, ``torch.get_num_threads()`` reads 1 in every thread of the process (torch's
-setting is global); it is restored when the last concurrent call ends.
+torch's thread count belongs to each thread (OpenMP's setting), plus one default that threads
+created later start from. A call sets 1 in the calling thread and in its workers, and restores
+the caller's count (and with it that default) before it returns. Blocks of tensors on another
+device than the CPU, and calls made from inside a block, run in the calling thread without
+touching the thread count.
 """
 
 from __future__ import annotations
@@ -34,17 +37,19 @@ from .errors import InputValueError
 __all__ = ["block_workers", "run_blocks"]
 
 _LOCK = threading.Lock()
-_state = {"depth": 0, "threads": 1, "size": 0}
-_POOL: ThreadPoolExecutor | None = None
+_POOL: list[ThreadPoolExecutor] = []  # the shared worker pool (at most one)
+_LOCAL = threading.local()  # .active: this thread is running blocks
 
 
 def _pool(workers: int) -> ThreadPoolExecutor:
-    """The shared worker pool, grown to at least ``workers`` threads (call under _LOCK)."""
-    global _POOL
-    if _POOL is None or _state["size"] < workers:
-        _POOL = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="dhkin-block")
-        _state["size"] = workers
-    return _POOL
+    """The shared worker pool, grown to at least ``workers`` threads."""
+    with _LOCK:
+        if _POOL and _POOL[0]._max_workers >= workers:
+            return _POOL[0]
+        if _POOL:
+            _POOL.pop().shutdown(wait=False)  # idle threads exit; running blocks finish
+        _POOL.append(ThreadPoolExecutor(max_workers=workers, thread_name_prefix="dhkin-block"))
+        return _POOL[0]
 
 
 def block_workers() -> int:
@@ -61,50 +66,62 @@ def block_workers() -> int:
     return max(1, torch.get_num_threads() // 2)
 
 
-def run_blocks(fn: Callable[[int, int], object], total: int, block: int) -> None:
+def run_blocks(
+    fn: Callable[[int, int], object],
+    total: int,
+    block: int,
+    device: torch.device | None = None,
+) -> None:
     """Call ``fn(start, stop)`` for consecutive blocks covering ``range(total)``.
 
     Args:
         fn: Processes one block; it must only write its own slice of the outputs.
         total: Number of items.
         block: Items per block.
+        device: Where the block's tensors live; blocks off the CPU run in the calling thread.
 
-    Blocks run on up to :func:`block_workers` threads, with one intra-op thread each and in
-    the caller's grad mode; an exception in any block is raised here after the others finish.
+    Blocks run on up to :func:`block_workers` threads, each with one intra-op thread and the
+    caller's grad and inference modes. After an exception in a block no further block starts,
+    and the exception is raised here once the running blocks end.
     """
     starts = list(range(0, total, block))
-    threads = torch.get_num_threads()
+    nested = getattr(_LOCAL, "active", False)
+    if nested or (device is not None and device.type != "cpu") or len(starts) <= 1:
+        for s in starts:
+            fn(s, min(total, s + block))
+        return
+    caller = torch.get_num_threads()
     workers = min(block_workers(), len(starts))
     grad = torch.is_grad_enabled()
+    inference = torch.is_inference_mode_enabled()
     lock = threading.Lock()
     queue = iter(starts)
+    stop = threading.Event()
 
     def work() -> None:
-        with torch.set_grad_enabled(grad):
-            while True:
-                with lock:
-                    s = next(queue, None)
-                if s is None:
-                    return
-                fn(s, min(total, s + block))
-
-    with _LOCK:
-        if _state["depth"] == 0:
-            _state["threads"] = threads
-            torch.set_num_threads(1)
-        _state["depth"] += 1
-        pool = _pool(workers - 1) if workers > 1 else None
-    try:
-        futures = [pool.submit(work) for _ in range(workers - 1)] if pool is not None else []
+        torch.set_num_threads(1)
+        _LOCAL.active = True
         try:
-            work()
+            with torch.inference_mode(inference), torch.set_grad_enabled(grad):
+                while not stop.is_set():
+                    with lock:
+                        s = next(queue, None)
+                    if s is None:
+                        return
+                    try:
+                        fn(s, min(total, s + block))
+                    except BaseException:
+                        stop.set()
+                        raise
         finally:
-            errors = [f.exception() for f in futures]
-        for err in errors:
-            if err is not None:
-                raise err
+            _LOCAL.active = False
+
+    futures = [_pool(workers - 1).submit(work) for _ in range(workers - 1)] if workers > 1 else []
+    try:
+        work()
     finally:
-        with _LOCK:
-            _state["depth"] -= 1
-            if _state["depth"] == 0:
-                torch.set_num_threads(_state["threads"])
+        errors = [f.exception() for f in futures]  # waits for every worker
+        torch.set_num_threads(caller)  # last: also restores the default of new threads
+    for err in errors:
+        if err is not None:
+            raise err

@@ -348,7 +348,8 @@ def generate_jacobian(
             shared, so this costs a few copies instead of a second FK).
 
     Returns:
-        The program: ``fn(qT, P, BT, TT, consts, B, out=None, CS=None) -> (B, 6 n)`` with the
+        The program: ``fn(qT, P, BT, TT, consts, B, out=None, CS=None) -> (B, 6 n)`` (``(6 n,
+        B)`` with ``batch_last``; 12 more columns or rows with ``with_pose``) with the
         arguments of :class:`dhkin._soa.SoAProgram`, whose ``consts`` also carries the tool's
         rotation rows ``R0, R1, R2`` as (3, 1) columns; ``out`` is an optional (B, 6 n) output
         buffer and ``CS`` optional precomputed ``(cos qT, sin qT)``.

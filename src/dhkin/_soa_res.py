@@ -45,9 +45,9 @@ def generate_residual(
         acc: str | None = None
         for c in which:
             t, s = cols[c]
-            const = t in ("X0", "Y0", "Z0", "O0")  # (3, 1): broadcasts against the targets
             for r in range(3):
-                row = f"{t}[{r}]" if const else f"{t}[{r}].view(K, -1)"
+                # expand: a column of constants only (3, 1) broadcasts to the batch
+                row = f"{t}[{r}].expand(B).view(K, -1)"
                 # (s v - goal)² = s² (v - goal / s)²
                 diff = g.let(f"torch.add({row}, GR[:, {4 * r + c}], alpha={-1.0 / s!r})")
                 if acc is None:

@@ -135,7 +135,8 @@ def generate_fk_saving(
 ) -> SoAProgram:
     """One half of an FK whose backward reuses the forward's columns instead of replaying them.
 
-    Both halves come from one emission, so they agree on the names of the saved columns.
+    Both halves come from the same (deterministic) emission, so they agree on the names of the
+    saved columns.
 
     Args:
         table, tool_entries, base_at_origin: As for :func:`generate_vjp`.

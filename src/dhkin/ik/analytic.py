@@ -466,7 +466,9 @@ def analytic(
         q = torch.empty((B, k, robot.n), dtype=goal.dtype, device=goal.device)
         valid = torch.empty((B, k), dtype=torch.bool, device=goal.device)
         inf = torch.empty((B,), dtype=torch.bool, device=goal.device)
-        run_blocks(lambda i, j: solver(gf[i:j], (q[i:j], valid[i:j], inf[i:j])), B, CHUNK)
+        run_blocks(
+            lambda i, j: solver(gf[i:j], (q[i:j], valid[i:j], inf[i:j])), B, CHUNK, goal.device
+        )
         sols = IKSolutions(q=q, valid=valid, infinite=inf, branch=solver.labels)
     return IKSolutions(
         q=sols.q.reshape(*bshape, k, robot.n),
