@@ -174,6 +174,27 @@ def main() -> None:
                 f"{ns(t_rtb, B):>10.1f} {t_rtb / t_fk:>9.1f}"
             )
 
+    # The fixed cost of any custom-autograd FK: a Function whose forward and backward do no
+    # work, timed like "fk+bwd" (apply, sum, backward, grad accumulation).
+    class _Noop(torch.autograd.Function):
+        @staticmethod
+        def forward(ctx, q):  # type: ignore[no-untyped-def, override]
+            return q.new_zeros(q.shape[0], 4, 4)
+
+        @staticmethod
+        def backward(ctx, G):  # type: ignore[no-untyped-def, override]
+            return G.new_zeros(G.shape[0], robot.n)
+
+    for B in (1, 1_000):
+        q = torch.rand(B, robot.n, dtype=torch.float64)
+        qg = q.clone().requires_grad_()
+        t_fk = median_time(lambda q=q: robot.fk(q), repeats)
+        t_noop = median_time(lambda qg=qg: _Noop.apply(qg).sum().backward(), repeats)
+        print(
+            f"autograd floor, batch {B:,} float64: an empty custom Function's apply + sum + "
+            f"backward takes {t_noop * 1e6:.1f} us = {t_noop / t_fk:.2f}x fk ({t_fk * 1e6:.1f} us)"
+        )
+
     # Parameters that carry grad or batch dimensions take the general path.
     B = 100_000
     q = (lim[:, 0] + torch.rand(B, robot.n, dtype=torch.float64) * (lim[:, 1] - lim[:, 0])).float()
