@@ -154,6 +154,13 @@ def _wrap(q: Tensor, lo: float, hi: float, tol: float) -> tuple[Tensor, Tensor |
         them (None when every value fits).
     """
     two_pi = 2.0 * math.pi
+    if math.isfinite(lo) and math.isfinite(hi) and hi - lo + 2.0 * tol < two_pi:
+        # at most one value of q + 2πk lies within the limits (and tol): the one in
+        # [lo - tol, lo - tol + 2π), if it is below hi + tol (fewer kernels than the rule below)
+        lo_t = lo - tol
+        p = torch.remainder(q - lo_t, two_pi).add_(lo_t)
+        ok_short = p <= hi + tol
+        return p.clamp_(lo, hi), ok_short
     p = torch.add(q, torch.ceil_(q * (1.0 / two_pi) - 0.5), alpha=-two_pi)  # (−π, π]
     if lo <= -math.pi and hi >= math.pi:  # the principal value always fits
         return p, None
