@@ -340,7 +340,18 @@ class Chain:
         if not all(self.revolute):
             A = torch.addcmul(A, q4, D)
         if B == 1:  # 2-D products are the cheapest kernels at batch 1
-            mats = A.view(n, 4, 4).unbind(0)
+            M = A.view(n, 4, 4)
+            if not keep_frames and n >= 4:  # pairs in one kernel, then half the products
+                h = n // 2
+                P = torch.bmm(M[0 : 2 * h : 2], M[1 : 2 * h : 2]).unbind(0)
+                mats = P if n % 2 == 0 else (*P, M[n - 1])
+                T = mats[0] if self.base_c is None else torch.mm(base, mats[0])
+                for Mi in mats[1:]:
+                    T = torch.mm(T, Mi)
+                if self.tool_c is not None:
+                    T = torch.mm(T, tool)
+                return T.view(1, 4, 4), None
+            mats = M.unbind(0)
             mul = torch.mm
         else:
             mats = A.unbind(1)
