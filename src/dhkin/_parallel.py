@@ -37,19 +37,20 @@ from .errors import InputValueError
 __all__ = ["block_workers", "run_blocks"]
 
 _LOCK = threading.Lock()
-_POOL: list[ThreadPoolExecutor] = []  # the shared worker pool (at most one)
+_POOL: list[tuple[ThreadPoolExecutor, int]] = []  # the shared worker pool and its size
 _LOCAL = threading.local()  # .active: this thread is running blocks
 
 
 def _pool(workers: int) -> ThreadPoolExecutor:
     """The shared worker pool, grown to at least ``workers`` threads."""
     with _LOCK:
-        if _POOL and _POOL[0]._max_workers >= workers:
-            return _POOL[0]
+        if _POOL and _POOL[0][1] >= workers:
+            return _POOL[0][0]
         if _POOL:
-            _POOL.pop().shutdown(wait=False)  # idle threads exit; running blocks finish
-        _POOL.append(ThreadPoolExecutor(max_workers=workers, thread_name_prefix="dhkin-block"))
-        return _POOL[0]
+            _POOL.pop()[0].shutdown(wait=False)  # idle threads exit; running blocks finish
+        pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="dhkin-block")
+        _POOL.append((pool, workers))
+        return pool
 
 
 def block_workers() -> int:
