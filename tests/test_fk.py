@@ -355,3 +355,24 @@ def test_backward_equals_plain_autograd(name, B) -> None:
         (dq,) = torch.autograd.grad(loss, q)
         (dq2,) = torch.autograd.grad(loss2, q2)
         torch.testing.assert_close(dq, dq2, atol=1e-12, rtol=0)
+
+
+def test_batched_parameters_in_no_grad_blocks() -> None:
+    """Above CHUNK without grad, FK and the Jacobian run in blocks; batched parameters (one
+    table per configuration) and a batched base are sliced with them."""
+    puma = seed_puma()
+    B = fkmod.CHUNK + 5
+    g = torch.Generator().manual_seed(5)
+    q = torch.rand(B, 6, generator=g, dtype=torch.float64)
+    d = puma.d + 0.01 * torch.rand(B, 6, generator=g, dtype=torch.float64)
+    bases = torch.eye(4, dtype=torch.float64).repeat(B, 1, 1)
+    bases[:, :3, 3] = torch.rand(B, 3, generator=g, dtype=torch.float64)
+    batched = puma.replace(d=d, base=bases)
+    with torch.no_grad():
+        T = batched.fk(q)
+        J = batched.jacobian(q)
+    idx = [0, fkmod.CHUNK - 1, fkmod.CHUNK, B - 1]  # both sides of the block boundary
+    for i in idx:
+        one = puma.replace(d=d[i], base=bases[i])
+        torch.testing.assert_close(T[i], one.fk(q[i]), atol=1e-12, rtol=0)
+        torch.testing.assert_close(J[i], one.jacobian(q[i]), atol=1e-12, rtol=0)

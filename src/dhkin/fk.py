@@ -26,7 +26,7 @@ from ._checks import is_compiling
 from ._soa import Coef, SoAProgram, Table, cached, cos_sin_const, generate
 from .links import Link, Param
 
-__all__ = ["Chain", "dh_modified", "dh_standard"]
+__all__ = ["Chain", "block_inputs", "dh_modified", "dh_standard"]
 
 SMALL_BATCH = 16  # at most this many configurations take the matrix path
 CHUNK = 16384  # configurations per cache-sized block of the no-grad path
@@ -264,6 +264,29 @@ class Chain:
         shapes += [T.shape[:-2] for T in (self.base_t, self.tool_t) if T is not None]
         return torch.broadcast_shapes(*shapes) if shapes else torch.Size()
 
+    def flat_inputs(
+        self, q: torch.Tensor, batch: torch.Size
+    ) -> tuple[torch.Tensor, list[torch.Tensor], torch.Tensor | None, torch.Tensor | None]:
+        """The generated programs' inputs for the flattened ``batch`` (B = its product).
+
+        Returns:
+            q as (B, n); the tensor parameters as 0-d or (B,) tensors; tensor base and tool
+            transforms as ``[i][j]``-indexable entries, each a (B,) row (a constant-shape tool
+            stays (4, 4)), or None.
+        """
+        n = self.n
+        B = math.prod(batch)
+        qf = q.expand(*batch, n).reshape(B, n)
+        P = [_flat(t, batch, B, qf) for t in self.tensors]
+        BT = TT = None
+        if self.base_t is not None:  # entries as (B,) rows
+            BT = self.base_t.to(qf).expand(*batch, 4, 4).reshape(B, 4, 4).permute(1, 2, 0)
+        if self.tool_t is not None:  # entries as (B,) rows or 0-d
+            TT = self.tool_t.to(qf)
+            if TT.dim() > 2:
+                TT = TT.expand(*batch, 4, 4).reshape(B, 4, 4).permute(1, 2, 0)
+        return qf, P, BT, TT
+
     def frames(self, q: torch.Tensor, *, all_frames: bool) -> torch.Tensor:
         """Batched forward kinematics.
 
@@ -287,15 +310,7 @@ class Chain:
         else:
             batch = torch.broadcast_shapes(q.shape[:-1], self.param_batch_shape())
             B = math.prod(batch)
-        qf = q.expand(*batch, n).reshape(B, n)
-        P = [_flat(t, batch, B, qf) for t in self.tensors]
-        BT = TT = None
-        if self.base_t is not None:  # entries as (B,) rows
-            BT = self.base_t.to(qf).expand(*batch, 4, 4).reshape(B, 4, 4).permute(1, 2, 0)
-        if self.tool_t is not None:  # entries as (B,) rows or 0-d
-            TT = self.tool_t.to(qf)
-            if TT.dim() > 2:
-                TT = TT.expand(*batch, 4, 4).reshape(B, 4, 4).permute(1, 2, 0)
+        qf, P, BT, TT = self.flat_inputs(q, batch)
         fn = self._program(all_frames).fn
         consts = self._consts(qf)[:6]
         shape = (*batch, *((n + 1, 4, 4) if all_frames else (4, 4)))
@@ -312,7 +327,7 @@ class Chain:
         for k in range(0, B, CHUNK):
             m = min(CHUNK, B - k)
             sl = slice(k, k + m)
-            fn(qT[:, sl], P, BT, TT, consts, m, (C[:, sl], S[:, sl]), out[sl])
+            fn(qT[:, sl], *block_inputs(P, BT, TT, sl), consts, m, (C[:, sl], S[:, sl]), out[sl])
         return out.reshape(shape)
 
     def _frames_small(self, q: torch.Tensor, all_frames: bool) -> torch.Tensor:
@@ -366,6 +381,16 @@ class Chain:
         if self.tool_c is not None:
             T = mul(T, tool)
         return T.view(B, 4, 4), stacked  # T is its own tensor: stack copied the frames
+
+
+def block_inputs(
+    P: list[torch.Tensor], BT: torch.Tensor | None, TT: torch.Tensor | None, sl: slice
+) -> tuple[list[torch.Tensor], torch.Tensor | None, torch.Tensor | None]:
+    """The slice ``sl`` of a batch of :meth:`Chain.flat_inputs` (0-d and (4, 4) stay whole)."""
+    Pk = [t if t.dim() == 0 else t[sl] for t in P]
+    BTk = None if BT is None else BT[..., sl]
+    TTk = TT if TT is None or TT.dim() == 2 else TT[..., sl]
+    return Pk, BTk, TTk
 
 
 def _freeze(entries: list[list[Coef]] | None) -> tuple[tuple[Coef, ...], ...] | None:

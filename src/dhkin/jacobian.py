@@ -34,7 +34,7 @@ from ._checks import is_compiling
 from ._soa import SoAProgram, cached
 from ._soa_jac import generate_jacobian
 from .errors import InputValueError
-from .fk import Chain, _flat
+from .fk import Chain, block_inputs
 
 if TYPE_CHECKING:
     from .dh import DHRobot
@@ -158,15 +158,7 @@ def jacobian(
         # code generation (exec) cannot be traced: the frames path, until a first eager call
         return _jacobian_frames(robot, q, tool_frame)
     B = math.prod(batch)
-    qf = q.expand(*batch, n).reshape(B, n)
-    P = [_flat(t, batch, B, qf) for t in chain.tensors]
-    BT = TT = None
-    if chain.base_t is not None:  # entries as (B,) rows
-        BT = chain.base_t.to(qf).expand(*batch, 4, 4).reshape(B, 4, 4).permute(1, 2, 0)
-    if chain.tool_t is not None:  # entries as (B,) rows or 0-d
-        TT = chain.tool_t.to(qf)
-        if TT.dim() > 2:
-            TT = TT.expand(*batch, 4, 4).reshape(B, 4, 4).permute(1, 2, 0)
+    qf, P, BT, TT = chain.flat_inputs(q, batch)
     fn = _program(chain, tool_frame).fn
     consts = _consts(chain, qf)
     shape = (*batch, 6, n)
@@ -183,9 +175,7 @@ def jacobian(
     cq, sq = qT.cos(), qT.sin()
     for k in range(0, B, CHUNK):
         m = min(CHUNK, B - k)
-        Pk = [t if t.dim() == 0 else t[k : k + m] for t in P]
-        BTk = None if BT is None else BT[..., k : k + m]
-        TTk = TT if TT is None or TT.dim() == 2 else TT[..., k : k + m]
+        Pk, BTk, TTk = block_inputs(P, BT, TT, slice(k, k + m))
         cs = (cq[:, k : k + m], sq[:, k : k + m])
         fn(qT[:, k : k + m], Pk, BTk, TTk, consts, m, out=out[k : k + m], CS=cs)
     return out.reshape(shape)
