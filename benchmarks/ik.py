@@ -39,24 +39,11 @@ from dhkin.ik.numeric import solve
 warnings.filterwarnings("ignore")
 
 POS_TOL, ROT_TOL = 1e-4, 1e-3
-DEG = math.pi / 180.0
 
 
 def puma() -> dhkin.DHRobot:
-    try:
-        return dhkin.load_robot("puma560")
-    except Exception:  # the loader not there yet: the seed table inline
-        alpha = [-90, 0, 90, -90, 90, 0]
-        a = [0, 0.4318, 0, 0, 0, 0]
-        d = [0, 0.14909, 0, 0.43307, 0, 0.05625]
-        lim = [(-160, 160), (-225, 45), (-45, 225), (-110, 170), (-100, 100), (-266, 266)]
-        links = [
-            dhkin.Revolute(
-                d=d[i], a=a[i], alpha=alpha[i] * DEG, qlim=(lim[i][0] * DEG, lim[i][1] * DEG)
-            )
-            for i in range(6)
-        ]
-        return dhkin.DHRobot(links, name="puma560")
+    """The seed course's PUMA 560 (``dhkin.load_robot("puma560")``)."""
+    return dhkin.load_robot("puma560")
 
 
 def timed(fn: Callable[[], object], repeats: int) -> tuple[float, object]:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 import pytest
+import seed_tables
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -23,13 +24,8 @@ DTYPES = [torch.float32, torch.float64]
 
 
 def seed_puma() -> dhkin.DHRobot:
-    """The seed course's PUMA 560 table (m, rad), written out here independently of the YAML."""
-    d = [0.0, 0.14909, 0.0, 0.43307, 0.0, 0.05625]
-    a = [0.0, 0.4318, 0.0, 0.0, 0.0, 0.0]
-    alpha = [-PI / 2, 0.0, PI / 2, -PI / 2, PI / 2, 0.0]
-    return dhkin.DHRobot(
-        [dhkin.Revolute(d=d[i], a=a[i], alpha=alpha[i]) for i in range(6)], name="puma"
-    )
+    """The seed course's PUMA 560 table (m, rad), written out independently of the YAML."""
+    return seed_tables.seed_puma(name="puma")
 
 
 def mixed_robot(modified: bool, base: bool = True, tool: bool = True) -> dhkin.DHRobot:

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+import seed_tables
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -68,12 +69,7 @@ def planar2r(**kw: object) -> dhkin.DHRobot:
 
 
 def seed_puma(radius: float = 0.05) -> dhkin.DHRobot:
-    alpha = [-PI / 2, 0.0, PI / 2, -PI / 2, PI / 2, 0.0]
-    a = [0.0, 0.4318, 0.0, 0.0, 0.0, 0.0]
-    d = [0.0, 0.14909, 0.0, 0.43307, 0.0, 0.05625]
-    return dhkin.DHRobot(
-        [dhkin.Revolute(d=d[i], a=a[i], alpha=alpha[i], radius=radius) for i in range(6)]
-    )
+    return seed_tables.seed_puma(radius=radius, name="robot")
 
 
 # ------------------------------------------------------------------------------ obstacles

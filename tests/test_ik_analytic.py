@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+import seed_tables
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -35,20 +36,7 @@ pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
 # --------------------------------------------------------------------------- robots
 def puma560(limits: bool = False) -> dhkin.DHRobot:
     """The seed course's PUMA 560 table (Craig's signs, shoulder offset d2)."""
-    alpha = [-90, 0, 90, -90, 90, 0]
-    a = [0.0, 0.4318, 0.0, 0.0, 0.0, 0.0]
-    d = [0.0, 0.14909, 0.0, 0.43307, 0.0, 0.05625]
-    lim = [(-160, 160), (-225, 45), (-45, 225), (-110, 170), (-100, 100), (-266, 266)]
-    links = [
-        dhkin.Revolute(
-            d=d[i],
-            a=a[i],
-            alpha=alpha[i] * DEG,
-            qlim=(lim[i][0] * DEG, lim[i][1] * DEG) if limits else None,
-        )
-        for i in range(6)
-    ]
-    return dhkin.DHRobot(links, name="puma560")
+    return seed_tables.seed_puma(qlim=seed_tables.SEED_QLIM if limits else None)
 
 
 CORKE_LIM = [(-160, 160), (-45, 225), (-225, 45), (-110, 170), (-100, 100), (-266, 266)]

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import math
-
 import pytest
+import seed_tables
 import torch
 
 import dhkin
@@ -19,18 +18,7 @@ def planar3() -> dhkin.DHRobot:
 
 
 def puma() -> dhkin.DHRobot:
-    deg = math.pi / 180.0
-    alpha = [-90, 0, 90, -90, 90, 0]
-    a = [0, 0.4318, 0, 0, 0, 0]
-    d = [0, 0.14909, 0, 0.43307, 0, 0.05625]
-    lim = [(-160, 160), (-225, 45), (-45, 225), (-110, 170), (-100, 100), (-266, 266)]
-    links = [
-        dhkin.Revolute(
-            d=d[i], a=a[i], alpha=alpha[i] * deg, qlim=(lim[i][0] * deg, lim[i][1] * deg)
-        )
-        for i in range(6)
-    ]
-    return dhkin.DHRobot(links, name="puma560")
+    return seed_tables.seed_puma(qlim=seed_tables.SEED_QLIM)
 
 
 def uniform(robot: dhkin.DHRobot, k: int, seed: int) -> torch.Tensor:

@@ -6,6 +6,7 @@ import math
 import warnings
 
 import pytest
+import seed_tables
 import torch
 
 import dhkin
@@ -18,17 +19,7 @@ F64 = torch.float64
 
 # ------------------------------------------------------------------------------- robots
 def puma() -> dhkin.DHRobot:
-    alpha = [-90, 0, 90, -90, 90, 0]
-    a = [0, 0.4318, 0, 0, 0, 0]
-    d = [0, 0.14909, 0, 0.43307, 0, 0.05625]
-    lim = [(-160, 160), (-225, 45), (-45, 225), (-110, 170), (-100, 100), (-266, 266)]
-    links = [
-        dhkin.Revolute(
-            d=d[i], a=a[i], alpha=alpha[i] * DEG, qlim=(lim[i][0] * DEG, lim[i][1] * DEG)
-        )
-        for i in range(6)
-    ]
-    return dhkin.DHRobot(links, name="puma560")
+    return seed_tables.seed_puma(qlim=seed_tables.SEED_QLIM)
 
 
 def panda() -> dhkin.DHRobot:

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+import seed_tables
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -44,12 +45,7 @@ FIELDS = ("theta", "d", "a", "alpha", "offset")
 
 def puma(**kw: Any) -> dhkin.DHRobot:
     """The seed course's PUMA 560 table (standard D-H, SI units)."""
-    deg = PI / 180
-    alpha = [-90, 0, 90, -90, 90, 0]
-    a = [0, 0.4318, 0, 0, 0, 0]
-    d = [0, 0.14909, 0, 0.43307, 0, 0.05625]
-    links = [dhkin.Revolute(d=d[i], a=a[i], alpha=alpha[i] * deg) for i in range(6)]
-    return dhkin.DHRobot(links, name="puma560", **kw)
+    return seed_tables.seed_puma(**kw)
 
 
 def random_transform(rng: np.random.Generator) -> np.ndarray:

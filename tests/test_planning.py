@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import seed_tables
 import torch
 
 import dhkin
@@ -33,20 +34,9 @@ def planar2r(limits: bool = True, **kw: object) -> dhkin.DHRobot:
 
 
 def seed_puma() -> dhkin.DHRobot:
-    alpha = [-90, 0, 90, -90, 90, 0]
-    a = [0.0, 0.4318, 0.0, 0.0, 0.0, 0.0]
-    d = [0.0, 0.14909, 0.0, 0.43307, 0.0, 0.05625]
     lim = [160, 125, 135, 170, 100, 170]
     r = PI / 180
-    return dhkin.DHRobot(
-        [
-            dhkin.Revolute(
-                d=d[i], a=a[i], alpha=alpha[i] * r, qlim=(-lim[i] * r, lim[i] * r), radius=0.05
-            )
-            for i in range(6)
-        ],
-        name="puma",
-    )
+    return seed_tables.seed_puma(qlim=[(-x * r, x * r) for x in lim], radius=0.05, name="puma")
 
 
 BOX = Box.from_bounds([0.35, -0.15, -0.15], [0.65, 0.15, 0.15])

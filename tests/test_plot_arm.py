@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import seed_tables
 import torch
 
 import dhkin
@@ -24,15 +25,7 @@ def planar2r() -> dhkin.DHRobot:
 
 
 def seed_puma() -> dhkin.DHRobot:
-    alpha = [-PI / 2, 0.0, PI / 2, -PI / 2, PI / 2, 0.0]
-    a = [0.0, 0.4318, 0.0, 0.0, 0.0, 0.0]
-    d = [0.0, 0.14909, 0.0, 0.43307, 0.0, 0.05625]
-    return dhkin.DHRobot(
-        [
-            dhkin.Revolute(d=d[i], a=a[i], alpha=alpha[i], qlim=(-2.5, 2.5), radius=0.05)
-            for i in range(6)
-        ]
-    )
+    return seed_tables.seed_puma(qlim=[(-2.5, 2.5)] * 6, radius=0.05, name="robot")
 
 
 def assert_png(path: Path) -> np.ndarray:

@@ -42,6 +42,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+import seed_tables
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -80,12 +81,7 @@ SINGULAR = {
 
 def puma(d2: float = D2, **kw: Any) -> dhkin.DHRobot:
     """The seed course's PUMA 560 table (standard D-H, SI units)."""
-    deg = PI / 180
-    alpha = [-90, 0, 90, -90, 90, 0]
-    a = [0, A2, 0, 0, 0, 0]
-    d = [0, d2, 0, D4, 0, 0.05625]
-    links = [dhkin.Revolute(d=d[i], a=a[i], alpha=alpha[i] * deg) for i in range(6)]
-    return dhkin.DHRobot(links, name="puma560", **kw)
+    return seed_tables.seed_puma(d=[0, d2, 0, D4, 0, 0.05625], a=[0, A2, 0, 0, 0, 0], **kw)
 
 
 def puma_det(q: torch.Tensor) -> torch.Tensor:
