@@ -139,6 +139,77 @@ def test_evaluation_paths_agree(B) -> None:
         torch.testing.assert_close(robot.fk(q), T, atol=1e-13, rtol=0)
 
 
+def test_one_configuration_takes_the_float_path() -> None:
+    """One CPU configuration of a constant robot runs on Python floats; others do not."""
+    robot = mixed_robot(True)
+    chain = robot._chain
+    for shape in [(), (1,), (1, 1)]:
+        for dtype in DTYPES:
+            assert chain.takes_scalar(torch.zeros(*shape, robot.n, dtype=dtype))
+    assert not chain.takes_scalar(torch.zeros(2, robot.n, dtype=torch.float64))
+    assert not chain.takes_scalar(torch.zeros(robot.n, dtype=torch.float16))
+    batched = robot.replace(d=robot.d.clone().requires_grad_())
+    assert not batched._chain.takes_scalar(torch.zeros(robot.n, dtype=torch.float64))
+
+
+@pytest.mark.parametrize("modified", [False, True])
+@pytest.mark.parametrize("dtype", DTYPES)
+def test_one_configuration_equals_its_row_in_a_batch(modified, dtype) -> None:
+    """The float path (batch 1) against the matrix path (a batch of 3 holding the same q), and
+    float32 rounded from the float64 arithmetic."""
+    robot = mixed_robot(modified)
+    q = torch.rand(3, robot.n, dtype=torch.float64) * 4 - 2
+    batch = robot.fk(q.to(dtype))
+    for k in range(3):
+        one = robot.fk(q[k].to(dtype))
+        assert one.shape == (4, 4) and one.dtype == dtype
+        tol = 2e-6 if dtype == torch.float32 else 1e-13
+        torch.testing.assert_close(one, batch[k], atol=tol, rtol=0)
+        if dtype == torch.float32:
+            exact = robot.fk(q[k].to(dtype).double())
+            torch.testing.assert_close(one, exact.float(), atol=1e-7, rtol=0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.lists(
+        st.tuples(
+            st.booleans(),  # revolute
+            st.floats(-1, 1),  # theta (constant of a prismatic joint)
+            st.floats(-1, 1),  # d
+            st.floats(-1, 1),  # a
+            st.sampled_from([0.0, PI / 2, -PI / 2, PI, 0.4]),  # alpha
+            st.floats(-0.5, 0.5),  # offset
+        ),
+        min_size=1,
+        max_size=7,
+    ),
+    st.booleans(),
+    st.floats(-3, 3),
+)
+def test_one_configuration_property(rows, modified, q0) -> None:
+    """Random tables: FK of one configuration and its gradient on Python floats equal the
+    batched matrix path and its backward."""
+    links = [
+        dhkin.Revolute(d=d, a=a, alpha=al, offset=o, theta=th)
+        if rev
+        else dhkin.Prismatic(theta=th, a=a, alpha=al, offset=o)
+        for rev, th, d, a, al, o in rows
+    ]
+    T = dhkin_transform(0.1, 0.2, -0.3, 0.4, -0.5, 0.6)
+    robot = dhkin.DHRobot(
+        links, convention="modified" if modified else "standard", base=T, tool=T.inverse()
+    )
+    q = (q0 + torch.arange(robot.n, dtype=torch.float64)).requires_grad_()
+    q2 = q.detach().repeat(2, 1).requires_grad_()
+    G = torch.randn(4, 4, dtype=torch.float64)
+    one, two = robot.fk(q), robot.fk(q2)
+    torch.testing.assert_close(one, two[0], atol=1e-12, rtol=0)
+    (dq,) = torch.autograd.grad((one * G).sum(), q)
+    (dq2,) = torch.autograd.grad((two * G).sum(), q2)
+    torch.testing.assert_close(dq, dq2[0], atol=1e-11, rtol=0)
+
+
 def test_fk_all_frame_zero_is_base_and_tool_not_applied() -> None:
     robot = mixed_robot(True)
     q = torch.rand(4, robot.n, dtype=torch.float64)
@@ -205,6 +276,7 @@ def test_gradcheck_joints(modified) -> None:
     robot = mixed_robot(modified)
     q = (torch.rand(3, robot.n, dtype=torch.float64) * 2 - 1).requires_grad_()
     assert torch.autograd.gradcheck(robot.fk, (q,))
+    assert torch.autograd.gradcheck(robot.fk, (q[0].detach().requires_grad_(),))  # float path
     assert torch.autograd.gradcheck(robot.fk_all, (q,))
 
 
@@ -229,7 +301,7 @@ def test_gradcheck_base_tool() -> None:
     assert torch.autograd.gradcheck(lambda b, t: robot.replace(base=b, tool=t).fk(q), (base, tool))
 
 
-@pytest.mark.parametrize("B", [2, fkmod.SMALL_BATCH + 4])
+@pytest.mark.parametrize("B", [1, 2, fkmod.SMALL_BATCH + 4])
 def test_double_backward(B) -> None:
     """With create_graph the backward is Jᵀ g at every batch size (the faster first-order
     routes are checked against plain autograd in test_backward_equals_plain_autograd)."""
@@ -295,12 +367,15 @@ def test_error_integer_dtype() -> None:
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
-def test_error_nan_inf(bad) -> None:
-    q = torch.zeros(3, 6)
-    q[1, 2] = bad
+@pytest.mark.parametrize("shape", [(3,), (), (1, 1)])  # one configuration: checked on floats
+@pytest.mark.parametrize("grad", [False, True])
+def test_error_nan_inf(bad, shape, grad) -> None:
+    q = torch.zeros(*shape, 6)
+    q.view(-1, 6)[-1, 2] = bad
+    q.requires_grad_(grad)
     with pytest.raises(dhkin.DHKinError, match="q: expected finite"):
         seed_puma().fk(q)
-    seed_puma().fk(q, check=False)  # value checks skipped on request
+    assert not seed_puma().fk(q, check=False).isfinite().all()  # skipped on request
 
 
 def test_error_empty_table_and_convention() -> None:

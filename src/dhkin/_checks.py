@@ -69,7 +69,12 @@ def check_finite(t: torch.Tensor, name: str) -> None:
     if t.numel() == 0:
         return
     lo, hi = torch.aminmax(t.detach())  # one pass; NaN propagates into both
-    if not (math.isfinite(lo.item()) and math.isfinite(hi.item())):
+    check_finite_floats([lo.item(), hi.item()], name)
+
+
+def check_finite_floats(values: list[float], name: str) -> None:
+    """Raise :class:`InputValueError` if a list of Python floats holds NaN or Inf."""
+    if not all(map(math.isfinite, values)):
         raise InputValueError(f"{name}: expected finite values, found NaN or Inf")
 
 

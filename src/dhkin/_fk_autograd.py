@@ -10,8 +10,9 @@ because a revolute joint moves the pose by ``dR = [z]× R dq``, ``dp = z × (p �
 backward pass is therefore one Jacobian evaluation instead of replaying ~40 elementwise kernels,
 and it is itself differentiable (double backward works), since the Jacobian is.
 
-First-order backward passes take faster routes: up to ``SMALL_BATCH`` configurations the forward
-keeps the link frames of FK's matrix path and the backward is a few batched kernels; up to
+First-order backward passes take faster routes. One configuration on the CPU runs FK and its
+backward on Python floats (:mod:`dhkin._soa_scalar`). Up to ``SMALL_BATCH`` configurations the
+forward keeps the link frames of FK's matrix path and the backward is a few batched kernels; up to
 ``CHUNK`` the generated forward keeps the columns of its recursion that the generated backward
 reads (:func:`dhkin._soa_vjp.generate_fk_saving`); larger batches run the generated VJP, which
 replays the recursion in cache-sized chunks instead of holding those columns.
@@ -23,8 +24,8 @@ from typing import TYPE_CHECKING, Any
 
 import torch
 
-from ._checks import is_compiling
-from .fk import CHUNK, SMALL_BATCH, Chain
+from ._checks import check_finite_floats, is_compiling
+from .fk import CHUNK, SMALL_BATCH, Chain, floats, from_floats
 
 if TYPE_CHECKING:
     from .dh import DHRobot
@@ -34,36 +35,19 @@ __all__ = ["fk_closed_form_grad"]
 
 class _FK(torch.autograd.Function):
     @staticmethod
-    def forward(ctx: Any, q: torch.Tensor, robot: DHRobot) -> torch.Tensor:
-        chain = robot._chain
-        n = chain.n
-        B = q.numel() // n
+    def forward(ctx: Any, q: torch.Tensor, robot: DHRobot, check: bool) -> torch.Tensor:
         # (autograd runs forward without grad)
+        chain = robot._chain
+        T = _forward_floats(ctx, chain, q, check) if chain.takes_scalar(q) else None
         kept: tuple[torch.Tensor, ...] = ()
-        if is_compiling():  # nothing kept: the traced backward is the differentiable Jᵀ g
-            T = chain.frames(q, all_frames=False)
-            ctx.route = "jacobian"
-        elif B <= SMALL_BATCH:  # keep the frames: the backward is then a few kernels
-            T, frames = chain.small(q.reshape(B, n), keep_frames=True)
-            ctx.route = "frames"
-            assert frames is not None
-            kept = (frames,)
-        elif B <= CHUNK:  # keep the recursion's columns that the backward reads
-            fwd, _ = chain.saving_programs()
-            qT = q.reshape(B, n).t().contiguous()
-            out, kept = fwd.fn(qT, [], None, None, chain._consts(qT)[:6], B)
-            T = out.view(B, 4, 4)
-            ctx.route = "saved"
-        else:  # replayed by the generated VJP, block by block
-            T = chain.frames(q, all_frames=False)
-            ctx.route = "replay"
-        T = T.reshape(*q.shape[:-1], 4, 4)
+        if T is None:
+            T, kept = _forward_tensors(ctx, chain, q)
         ctx.robot = robot
         ctx.save_for_backward(q, T, *kept)
         return T
 
     @staticmethod
-    def backward(ctx: Any, G: torch.Tensor) -> tuple[torch.Tensor, None]:
+    def backward(ctx: Any, G: torch.Tensor) -> tuple[torch.Tensor, None, None]:
         q, T, *kept = ctx.saved_tensors
         robot = ctx.robot
         chain = robot._chain
@@ -77,15 +61,18 @@ class _FK(torch.autograd.Function):
 
             J = jacobian(robot, q, check=False)  # (..., 6, n)
             g = torch.cat((G[..., :3, 3], w), dim=-1)  # (..., 6)
-            return (J * g.unsqueeze(-1)).sum(dim=-2), None
+            return (J * g.unsqueeze(-1)).sum(dim=-2), None, None
+        if ctx.route == "scalar":
+            grad = chain.scalar_program("backward").fn(ctx.floats, ctx.pose, G.reshape(16).tolist())
+            return from_floats(grad, q, q.shape), None, None
         if ctx.route == "frames":
             (frames,) = kept
             Tb = T.reshape(B, 4, 4)
-            return _vjp_frames(chain, frames, Tb, G.reshape(B, 4, 4)).reshape(q.shape), None
+            return _vjp_frames(chain, frames, Tb, G.reshape(B, 4, 4)).reshape(q.shape), None, None
         if ctx.route == "saved":
             _, bwd = chain.saving_programs()
             grad = bwd.fn(tuple(kept), chain._consts(q)[:6], B, G.reshape(B, 16))
-            return grad.reshape(q.shape), None
+            return grad.reshape(q.shape), None, None
         # the generated VJP, chunk by chunk: no (B, 6, n) Jacobian, G read in place
         fn = chain.vjp_program().fn
         G2 = G.reshape(B, 16)
@@ -97,7 +84,51 @@ class _FK(torch.autograd.Function):
             sl = slice(k, min(B, k + CHUNK))
             m = sl.stop - k
             fn(qT[:, sl], [], None, None, consts, m, G2[sl], (C[:, sl], S[:, sl]), out[sl])
-        return out.reshape(q.shape), None
+        return out.reshape(q.shape), None, None
+
+
+def _forward_floats(ctx: Any, chain: Chain, q: torch.Tensor, check: bool) -> torch.Tensor | None:
+    """The pose of one configuration on Python floats; what the backward reads goes in ctx.
+
+    Returns None where the arithmetic cannot take q (an infinity, with checks off).
+    """
+    v = floats(q)
+    if check:
+        check_finite_floats(v, "q")
+    try:
+        values, ctx.floats = chain.scalar_program("forward").fn(v, chain.base_floats)
+    except ValueError:  # math.cos of an infinity: the tensor routes give NaN instead
+        return None
+    ctx.pose = values
+    ctx.route = "scalar"
+    return from_floats(values, q, (*q.shape[:-1], 4, 4))
+
+
+def _forward_tensors(
+    ctx: Any, chain: Chain, q: torch.Tensor
+) -> tuple[torch.Tensor, tuple[torch.Tensor, ...]]:
+    """The pose (..., 4, 4) and the tensors the backward route chosen here (ctx.route) reads."""
+    n = chain.n
+    B = q.numel() // n
+    kept: tuple[torch.Tensor, ...] = ()
+    if is_compiling():  # nothing kept: the traced backward is the differentiable Jᵀ g
+        T = chain.frames(q, all_frames=False)
+        ctx.route = "jacobian"
+    elif B <= SMALL_BATCH:  # keep the frames: the backward is then a few kernels
+        T, frames = chain.small(q.reshape(B, n), keep_frames=True)
+        ctx.route = "frames"
+        assert frames is not None
+        kept = (frames,)
+    elif B <= CHUNK:  # keep the recursion's columns that the backward reads
+        fwd, _ = chain.saving_programs()
+        qT = q.reshape(B, n).t().contiguous()
+        out, kept = fwd.fn(qT, [], None, None, chain._consts(qT)[:6], B)
+        T = out.view(B, 4, 4)
+        ctx.route = "saved"
+    else:  # replayed by the generated VJP, block by block
+        T = chain.frames(q, all_frames=False)
+        ctx.route = "replay"
+    return T.reshape(*q.shape[:-1], 4, 4), kept
 
 
 def _vjp_frames(
@@ -117,16 +148,17 @@ def _vjp_frames(
     return grad
 
 
-def fk_closed_form_grad(robot: DHRobot, q: torch.Tensor) -> torch.Tensor:
+def fk_closed_form_grad(robot: DHRobot, q: torch.Tensor, *, check: bool = False) -> torch.Tensor:
     """Tool pose ``robot.fk(q)`` whose gradient in q comes from the geometric Jacobian.
 
     Args:
         robot: A robot whose parameters, base and tool are constants.
         q: Joint values, (..., n), requiring grad.
+        check: Check a single CPU configuration for NaN and Inf (the caller checks others).
 
     Returns:
         (..., 4, 4) tool poses.
     """
-    out = _FK.apply(q, robot)
+    out = _FK.apply(q, robot, check)
     assert isinstance(out, torch.Tensor)
     return out

@@ -13,7 +13,8 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 import torch
 
-from ._checks import as_float_tensor, check_last_dims
+from ._checks import as_float_tensor, check_finite, check_last_dims
+from ._fk_autograd import fk_closed_form_grad
 from .errors import InputShapeError, InputValueError, RobotTableError
 from .fk import Chain
 from .links import Link, Param, Prismatic, Revolute
@@ -284,12 +285,17 @@ class DHRobot:
             Tool poses in the world frame, (..., 4, 4), dtype and device of q. The batch is the
             broadcast of q's leading dimensions and those of batched parameters.
         """
-        qc = self._check_q(q, check=check)
-        if self._chain.constant and qc.requires_grad and torch.is_grad_enabled():
-            from ._fk_autograd import fk_closed_form_grad
-
-            return fk_closed_form_grad(self, qc)
-        return self._chain.frames(qc, all_frames=False)
+        chain = self._chain
+        qc = self._check_q(q, check=False)
+        grad = qc.requires_grad and torch.is_grad_enabled()
+        scalar = chain.takes_scalar(qc)  # one configuration: FK on Python floats, checked there
+        if scalar and not grad:
+            return chain.fk_scalar(qc, check=check)
+        if check and not scalar:
+            check_finite(qc, "q")
+        if grad and chain.constant:
+            return fk_closed_form_grad(self, qc, check=check and scalar)
+        return chain.frames(qc, all_frames=False)
 
     def fk_all(self, q: torch.Tensor, *, check: bool = True) -> torch.Tensor:
         """Forward kinematics of every link frame.

@@ -18,17 +18,19 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from typing import cast
 
 import numpy as np
 import torch
 
-from ._checks import is_compiling
+from ._checks import check_finite_floats, is_compiling
 from ._soa import Coef, SoAProgram, Table, cached, cos_sin_const, generate
 from .links import Link, Param
 
 __all__ = ["Chain", "block_inputs", "dh_modified", "dh_standard"]
 
 SMALL_BATCH = 16  # at most this many configurations take the matrix path
+_NP_DTYPES = {torch.float32: np.float32, torch.float64: np.float64}  # FK on Python floats
 CHUNK = 16384  # configurations per cache-sized block of the no-grad path
 
 
@@ -158,11 +160,15 @@ class Chain:
             _freeze(self._tool_entries),
         )
         self._programs: dict[tuple[object, ...], SoAProgram] = {}
+        self._scalar: dict[str, SoAProgram] = {}
         for all_frames in (False, True):  # generated eagerly: torch.compile can't trace exec
             self._program(all_frames)
         self._cache: dict[tuple[torch.dtype, torch.device], tuple[torch.Tensor, ...]] = {}
         if self.constant:
             self._affine = self._affine_np(links)
+            top = np.eye(4) if self.base_c is None else self.base_c
+            # the base's top block, column by column, for the programs on Python floats
+            self.base_floats = tuple(float(top[k, j]) for j in range(4) for k in range(3))
 
     def _affine_np(self, links: Sequence[Link]) -> tuple[np.ndarray, ...]:
         """K, P, Q, D (n, 4, 4) and the revolute angle constants (n, 1, 1)."""
@@ -257,6 +263,42 @@ class Chain:
         return self.generated(
             "residual", generate_residual, tool_entries=_freeze(self._tool_entries), pose=pose
         )
+
+    def scalar_program(self, part: str) -> SoAProgram:
+        """FK on Python floats, or one half of FK with its backward (see _soa_scalar)."""
+        prog = self._scalar.get(part)  # looked up on every call at batch 1: kept apart
+        if prog is None:
+            from ._soa_scalar import generate_scalar
+
+            prog = self.generated(
+                "scalar", generate_scalar, tool_entries=_freeze(self._tool_entries), part=part
+            )
+            self._scalar[part] = prog
+        return prog
+
+    def takes_scalar(self, q: torch.Tensor) -> bool:
+        """Whether FK of q runs on Python floats: constant parameters, one CPU configuration."""
+        return (
+            self.constant
+            and q.numel() == self.n
+            and q.is_cpu
+            and q.dtype in _NP_DTYPES
+            and not is_compiling()
+        )
+
+    def fk_scalar(self, q: torch.Tensor, *, check: bool) -> torch.Tensor:
+        """Tool pose (..., 4, 4) of one configuration q (..., n), computed on Python floats.
+
+        The arithmetic is float64 whatever q's dtype; the result is rounded to it once.
+        """
+        v = floats(q)
+        if check:
+            check_finite_floats(v, "q")
+        try:
+            T = cast("list[float]", self.scalar_program("fk").fn(v, self.base_floats))
+        except ValueError:  # math.cos of an infinity (check=False): tensors give NaN instead
+            return self.frames(q, all_frames=False)
+        return from_floats(T, q, (*q.shape[:-1], 4, 4))
 
     def param_batch_shape(self) -> torch.Size:
         """Broadcast batch shape of the tensor parameters (transforms without matrix dims)."""
@@ -381,6 +423,19 @@ class Chain:
         if self.tool_c is not None:
             T = mul(T, tool)
         return T.view(B, 4, 4), stacked  # T is its own tensor: stack copied the frames
+
+
+def floats(t: torch.Tensor) -> list[float]:
+    """The entries of a CPU tensor whose dimensions are all 1 but the last, as a flat list."""
+    v = t.tolist()
+    for _ in range(t.dim() - 1):
+        v = v[0]
+    return cast("list[float]", v)
+
+
+def from_floats(values: list[float], like: torch.Tensor, shape: tuple[int, ...]) -> torch.Tensor:
+    """A CPU tensor of ``shape`` in ``like``'s dtype (float32 or float64) from flat values."""
+    return torch.from_numpy(np.array(values, dtype=_NP_DTYPES[like.dtype]).reshape(shape))
 
 
 def block_inputs(
