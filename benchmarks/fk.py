@@ -5,6 +5,9 @@ Toolbox's ``fkine`` on the same D-H table, and a fused numba loop as the CPU flo
 loop over the batch, parallel over all cores, no allocation inside, carrying R and p through the
 3x4 recursion).
 
+The contenders of a row are timed in turn, and each ratio is the median of per-repeat ratios
+(``benchmarks/_timing.py``).
+
 Run: ``.venv/bin/python benchmarks/fk.py`` (``--quick`` for fewer repeats). Needs the ``bench``
 extra (numba) and the ``dev`` extra (roboticstoolbox-python).
 """
@@ -14,37 +17,17 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
-import time
 import warnings
 from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 import torch
 
 import dhkin
+from _timing import interleaved, ns, paired_ratio
 
 warnings.filterwarnings("ignore")
-
-
-def median_time(fn: Callable[[], object], repeats: int, min_time: float = 0.05) -> float:
-    """Median seconds per call over ``repeats`` timed groups (each at least ``min_time`` long)."""
-    fn()
-    t0 = time.perf_counter()
-    fn()
-    one = max(time.perf_counter() - t0, 1e-7)
-    inner = max(1, int(min_time / one))
-    samples = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(inner):
-            fn()
-        samples.append((time.perf_counter() - t0) / inner)
-    return statistics.median(samples)
-
-
-def ns(seconds: float, batch: int) -> float:
-    """Nanoseconds per configuration."""
-    return seconds / batch * 1e9
 
 
 def numba_floor() -> Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], None]:
@@ -115,6 +98,21 @@ def numba_floor() -> Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, n
     return fk_floor  # type: ignore[no-any-return]
 
 
+def fk_backward(robot: dhkin.DHRobot, q: torch.Tensor) -> None:
+    """FK and the backward pass of its sum, in q (q requires grad)."""
+    robot.fk(q).sum().backward()
+
+
+def pk_fk(chain: object, q: torch.Tensor) -> torch.Tensor:
+    """pytorch-kinematics' tool pose as (B, 4, 4)."""
+    return chain.forward_kinematics(q).get_matrix()  # type: ignore[attr-defined, no-any-return]
+
+
+def rtb_loop(robot: object, q: np.ndarray) -> list[object]:
+    """rtb's fkine, one configuration at a time."""
+    return [robot.fkine(v) for v in q]  # type: ignore[attr-defined]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="fewer repeats")
@@ -142,36 +140,48 @@ def main() -> None:
         f"{'numba':>9} {'dhkin/numba':>11} | {'pk':>10} {'pk/dhkin':>9} | "
         f"{'rtb':>10} {'rtb/dhkin':>9}"
     )
-    print("ns per configuration (medians); ratios > 1 mean dhkin is faster, except dhkin/numba")
+    print(
+        f"ns per configuration (medians of {repeats}, contenders timed in turn); ratios are "
+        "medians of per-repeat ratios, > 1 means dhkin is faster, except bwd/fk and dhkin/numba"
+    )
     print(hdr)
     print("-" * len(hdr))
-    rows = []
     for B in (1, 1_000, 100_000):
         for dtype in (torch.float32, torch.float64):
             g = torch.Generator().manual_seed(B)
             u = torch.rand(B, robot.n, generator=g, dtype=torch.float64)
             q = (lim[:, 0] + u * (lim[:, 1] - lim[:, 0])).to(dtype)
-            t_fk = median_time(lambda q=q: robot.fk(q), repeats)
             qg = q.clone().requires_grad_()
-            t_bwd = median_time(lambda qg=qg: robot.fk(qg).sum().backward(), repeats)
             qn = q.numpy()
             out = np.empty((B, 4, 4), dtype=qn.dtype)
             tab = [t.astype(qn.dtype) for t in table]
-            t_nb = median_time(lambda qn=qn, out=out, tab=tab: floor(qn, *tab, out), repeats)
             ref = robot.fk(q).numpy()
             floor(qn, *tab, out)
             assert np.abs(out - ref).max() < (1e-4 if dtype == torch.float32 else 1e-10)
             ch = chain.to(dtype=dtype)
-            t_pk = median_time(lambda q=q, ch=ch: ch.forward_kinematics(q).get_matrix(), repeats)
+            s = interleaved(
+                {
+                    "fk": partial(robot.fk, q),
+                    "bwd": partial(fk_backward, robot, qg),
+                    "numba": partial(floor, qn, *tab, out),
+                    "pk": partial(pk_fk, ch, q),
+                },
+                repeats,
+            )
+            t = {name: statistics.median(v) for name, v in s.items()}
             k = min(B, 200)
             qk = q[:k].double().numpy()
-            t_rtb = median_time(lambda qk=qk: [rtb_robot.fkine(v) for v in qk], 3) / k * B
-            rows.append((B, dtype, t_fk, t_bwd, t_nb, t_pk, t_rtb))
+            rtb = interleaved(
+                {"fk": partial(robot.fk, q), "rtb": partial(rtb_loop, rtb_robot, qk)}, 3
+            )
+            t_rtb = statistics.median(rtb["rtb"]) / k * B
+            rtb_ratio = paired_ratio([x / k * B for x in rtb["rtb"]], rtb["fk"])
             print(
-                f"{B:>7} {str(dtype)[6:]:>7} | {ns(t_fk, B):>10.1f} {ns(t_bwd, B):>10.1f} "
-                f"{t_bwd / t_fk:>6.2f} | {ns(t_nb, B):>9.1f} {t_fk / t_nb:>11.2f} | "
-                f"{ns(t_pk, B):>10.1f} {t_pk / t_fk:>9.1f} | "
-                f"{ns(t_rtb, B):>10.1f} {t_rtb / t_fk:>9.1f}"
+                f"{B:>7} {str(dtype)[6:]:>7} | {ns(t['fk'], B):>10.1f} {ns(t['bwd'], B):>10.1f} "
+                f"{paired_ratio(s['bwd'], s['fk']):>6.2f} | {ns(t['numba'], B):>9.1f} "
+                f"{paired_ratio(s['fk'], s['numba']):>11.2f} | "
+                f"{ns(t['pk'], B):>10.1f} {paired_ratio(s['pk'], s['fk']):>9.1f} | "
+                f"{ns(t_rtb, B):>10.1f} {rtb_ratio:>9.1f}"
             )
 
     # The fixed cost of any custom-autograd FK: a Function whose forward and backward do no
@@ -188,24 +198,34 @@ def main() -> None:
     for B in (1, 1_000):
         q = torch.rand(B, robot.n, dtype=torch.float64)
         qg = q.clone().requires_grad_()
-        t_fk = median_time(lambda q=q: robot.fk(q), repeats)
-        t_noop = median_time(lambda qg=qg: _Noop.apply(qg).sum().backward(), repeats)
+        s = interleaved(
+            {"fk": partial(robot.fk, q), "noop": lambda qg=qg: _Noop.apply(qg).sum().backward()},
+            repeats,
+        )
         print(
             f"autograd floor, batch {B:,} float64: an empty custom Function's apply + sum + "
-            f"backward takes {t_noop * 1e6:.1f} us = {t_noop / t_fk:.2f}x fk ({t_fk * 1e6:.1f} us)"
+            f"backward takes {statistics.median(s['noop']) * 1e6:.1f} us = "
+            f"{paired_ratio(s['noop'], s['fk']):.2f}x fk "
+            f"({statistics.median(s['fk']) * 1e6:.1f} us)"
         )
 
     # Parameters that carry grad or batch dimensions take the general path.
     B = 100_000
     q = (lim[:, 0] + torch.rand(B, robot.n, dtype=torch.float64) * (lim[:, 1] - lim[:, 0])).float()
-    base = median_time(lambda: robot.fk(q), repeats)
     d_grad = robot.replace(d=robot.d.float().requires_grad_())
     d_batch = robot.replace(d=robot.d.float().expand(B, robot.n).clone())
-    t_grad = median_time(lambda: d_grad.fk(q), repeats)
-    t_batch = median_time(lambda: d_batch.fk(q), repeats)
+    s = interleaved(
+        {
+            "plain": partial(robot.fk, q),
+            "grad": partial(d_grad.fk, q),
+            "batch": partial(d_batch.fk, q),
+        },
+        repeats,
+    )
     print(
-        f"\nbatch {B:,} float32: parameters with requires_grad {t_grad / base:.2f}x, "
-        f"batched (B, n) parameters {t_batch / base:.2f}x the time of plain-number parameters"
+        f"\nbatch {B:,} float32: parameters with requires_grad "
+        f"{paired_ratio(s['grad'], s['plain']):.2f}x, batched (B, n) parameters "
+        f"{paired_ratio(s['batch'], s['plain']):.2f}x the time of plain-number parameters"
     )
 
 

@@ -17,9 +17,7 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import time
 import warnings
-from collections.abc import Callable
 from functools import partial
 from typing import Any
 
@@ -27,36 +25,9 @@ import numpy as np
 import torch
 
 import dhkin
+from _timing import interleaved, ns
 
 warnings.filterwarnings("ignore")
-
-
-def interleaved(
-    fns: dict[str, Callable[[], object]], repeats: int, min_time: float = 0.05
-) -> dict[str, list[float]]:
-    """Seconds per call of each function, ``repeats`` samples each, taken in turn.
-
-    Each sample times a group of calls at least ``min_time`` long.
-    """
-    inner: dict[str, int] = {}
-    for name, fn in fns.items():
-        fn()
-        t0 = time.perf_counter()
-        fn()
-        inner[name] = max(1, int(min_time / max(time.perf_counter() - t0, 1e-7)))
-    samples: dict[str, list[float]] = {name: [] for name in fns}
-    for _ in range(repeats):
-        for name, fn in fns.items():
-            t0 = time.perf_counter()
-            for _ in range(inner[name]):
-                fn()
-            samples[name].append((time.perf_counter() - t0) / inner[name])
-    return samples
-
-
-def ns(seconds: float, batch: int) -> float:
-    """Nanoseconds per configuration."""
-    return seconds / batch * 1e9
 
 
 def jacobian_backward(robot: dhkin.DHRobot, q: torch.Tensor) -> None:
