@@ -609,12 +609,39 @@ def test_fused_residual_check_equals_fk_check(pose) -> None:
     scale = 10.0 ** (-5.0 + 2.5 * torch.rand(B, 1, generator=g, dtype=torch.float64))
     goal += scale * torch.randn(B, 12, generator=g, dtype=torch.float64)  # straddles tol
     cand = torch.rand(k, B, generator=g) < 0.9
-    got = _fk_ok(robot, q, cand, goal, pose, tol, None)
+    got = _fk_ok(robot, list(q.unbind(0)), (k, B), cand, goal, pose, tol, None)
     E = (T.reshape(k, B, 16)[..., :12] - goal).square()
     tp, tr = _thresholds(tol)
     want = cand & (E[..., [3, 7, 11]].sum(-1) <= tp)
     if pose:
         want &= E[..., [0, 1, 2, 4, 5, 6, 8, 9, 10]].sum(-1) <= tr
+    assert torch.equal(got, want)
+    assert 0 < int(want.sum()) < int(cand.sum())  # both outcomes occur
+
+
+@pytest.mark.parametrize("name", ["puma560_corke", "puma560"])
+def test_fused_residual_check_of_joints_with_fewer_values(name) -> None:
+    """Joints given at their distinct values per branch (q1 per shoulder, q2 and q3 per
+    shoulder and elbow, the wrist per branch), broadcast inside the fused check, decide as
+    robot.fk of the expanded (8, B) configurations does."""
+    from dhkin.ik.analytic import _fk_ok, _thresholds
+
+    robot = dhkin.load_robot(name)
+    g = torch.Generator().manual_seed(3)
+    B, tol = 300, 1e-3
+    shapes = [(2, 1, 1, B)] + [(2, 2, 1, B)] * 2 + [(2, 2, 2, B)] * 3
+    qs = [torch.rand(s, generator=g, dtype=torch.float64) * 4 - 2 for s in shapes]
+    q = torch.stack([x.expand(2, 2, 2, B) for x in qs]).reshape(6, 8, B)
+    T = robot.fk(q.permute(1, 2, 0))  # (8, B, 4, 4)
+    goal = T[5].reshape(B, 16)[:, :12].clone()
+    scale = 10.0 ** (-5.0 + 2.5 * torch.rand(B, 1, generator=g, dtype=torch.float64))
+    goal += scale * torch.randn(B, 12, generator=g, dtype=torch.float64)  # straddles tol
+    cand = torch.rand(8, B, generator=g) < 0.9
+    got = _fk_ok(robot, qs, (2, 2, 2, B), cand, goal, True, tol, None)
+    E = (T.reshape(8, B, 16)[..., :12] - goal).square()
+    tp, tr = _thresholds(tol)
+    want = cand & (E[..., [3, 7, 11]].sum(-1) <= tp)
+    want &= E[..., [0, 1, 2, 4, 5, 6, 8, 9, 10]].sum(-1) <= tr
     assert torch.equal(got, want)
     assert 0 < int(want.sum()) < int(cand.sum())  # both outcomes occur
 
@@ -629,7 +656,7 @@ def test_fused_residual_check_with_a_constant_tool_point() -> None:
     q = torch.tensor([[[0.0, 1.0, 2.0], [0.5, 1.5, 2.5]]], dtype=torch.float64)  # (1, 2, 3)
     goal = robot.fk(q[0, 0].unsqueeze(-1)).reshape(3, 16)[:, :12]
     cand = torch.ones(2, 3, dtype=torch.bool)
-    got = _fk_ok(robot, q, cand, goal, True, 1e-6, None)
+    got = _fk_ok(robot, [q[0]], (2, 3), cand, goal, True, 1e-6, None)
     assert got.tolist() == [[True, True, True], [False, False, False]]  # rotation differs
-    got = _fk_ok(robot, q, cand, goal, False, 1e-6, None)
+    got = _fk_ok(robot, [q[0]], (2, 3), cand, goal, False, 1e-6, None)
     assert got.all()  # the position is the same for every angle

@@ -23,7 +23,7 @@ def generate_residual(
     tool_entries: Sequence[Sequence[Coef]] | None,
     pose: bool,
 ) -> SoAProgram:
-    """Generate ``fn(qT, P, BT, TT, consts, B, GR, K, TP, TR, CS=None) -> (K, B // K) bool``.
+    """Generate ``fn(qT, P, BT, TT, consts, B, GR, K, TP, TR, CS=None) -> (K, m) bool``.
 
     Args:
         table: The D-H table (floats only: constant parameters; the base is constant).
@@ -31,10 +31,17 @@ def generate_residual(
         pose: Test the rotation as well as the position.
 
     Returns:
-        The program: ``qT`` is (n, K * m), K candidate solutions of m targets each (target j
-        of candidate k is column ``k m + j``); ``GR`` holds the targets' top 3x4 blocks as
-        (m, 12), row-major, any strides; ``TP`` and ``TR`` are the thresholds of the squared
-        position and rotation residuals. The result says which candidates pass both.
+        The program. ``B`` is the shape of the candidates, ``(K * m,)`` or any shape whose
+        leading dimensions flatten to K and whose last is the m targets (for closed-form IK,
+        ``(2, 2, 2, m)``: shoulder, elbow, wrist); candidate k of target j is entry
+        ``(k, j)`` of that flattening. ``qT[i]`` is joint i's row, any shape that broadcasts
+        to ``B``: a joint that takes fewer distinct values than there are branches (the PUMA's
+        first three) is then computed once per value. ``CS`` holds the rows' cosines and
+        sines (required when ``qT`` is a list of rows), and ``consts`` the constant base
+        columns shaped ``(3, 1, ...)`` with one trailing 1 per dimension of ``B``. ``GR``
+        holds the targets' top 3x4 blocks as (m, 12), row-major, any strides; ``TP`` and
+        ``TR`` are the thresholds of the squared position and rotation residuals. The result
+        says which candidates pass both.
     """
     g = _Gen()
     frames, _ = recurse(g, table, None)
@@ -47,7 +54,7 @@ def generate_residual(
             t, s = cols[c]
             for r in range(3):
                 # expand: a column of constants only (3, 1) broadcasts to the batch
-                row = f"{t}[{r}].expand(B).view(K, -1)"
+                row = f"{t}[{r}].expand(B).reshape(K, -1)"
                 # (s v - goal)² = s² (v - goal / s)²
                 diff = g.let(f"torch.add({row}, GR[:, {4 * r + c}], alpha={-1.0 / s!r})")
                 if acc is None:

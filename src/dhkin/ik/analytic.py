@@ -232,7 +232,8 @@ def _weights(like: Tensor) -> Tensor:
 
 def _fk_ok(
     robot: DHRobot,
-    q: Tensor,
+    qs: list[Tensor],
+    full: tuple[int, ...],
     cand: Tensor,
     goal: Tensor,
     pose: bool,
@@ -243,8 +244,9 @@ def _fk_ok(
 
     Args:
         robot: The robot.
-        q: Joint values, (n, k, B).
-        cand: (k, B) bool, the branches worth checking.
+        qs: Joint values, one tensor per joint, each broadcastable to ``full``.
+        full: The branches' shape and the batch, ``(*branch_shape, B)``.
+        cand: (k, B) bool, the branches worth checking (k = prod(branch_shape)).
         goal: World targets as the first three rows of flattened 4x4 transforms, (B, 12)
             (only the position entries are read for a position target).
         pose: Whether the rotation is checked as well.
@@ -255,16 +257,23 @@ def _fk_ok(
     Returns:
         (k, B) bool, cand and within tolerance.
     """
-    n, k, B = q.shape
-    qf = q.reshape(n, k * B)
+    n, B = len(qs), full[-1]
+    k = math.prod(full[:-1])
     chain = robot._chain
     if fk_batch is None and chain.constant:  # the fused recursion and residual
         fn = chain.residual_program(pose).fn
         tp, tr = _thresholds(tol)
-        consts = chain._consts(qf)[:6]
+        c = chain._consts(goal)
+        ones = (1,) * len(full)
+        consts = (*(col.view(3, *ones) for col in c[:4]), c[4], c[5])
+        # each joint at its own distinct values: the PUMA's q1 takes 2 per target, q2 and q3
+        # take 4, so the recursion's first links run on a quarter and a half of the branches
+        CS = ([x.cos() for x in qs], [x.sin() for x in qs])
         # every branch, candidates or not: gathering the candidates costs what it saves
         rows = goal.t().contiguous().t()  # each entry a contiguous row: ~25% faster kernels
-        return cand & fn(qf, [], None, None, consts, k * B, rows, k, tp, tr)
+        return cand & fn(qs, [], None, None, consts, full, rows, k, tp, tr, CS)
+    q = torch.stack([x.expand(full) for x in qs]).reshape(n, k, B)
+    qf = q.reshape(n, k * B)
     W = _weights(q)
     if fk_batch is not None:  # FK broadcasts the parameters' batch: branches first
         T = robot.fk(qf.t().reshape(k, *fk_batch, n), check=False).reshape(k, B, 16)
@@ -336,13 +345,14 @@ def _finish(
     B = goal.shape[0]
     full = (*br.shape, B)
     k = math.prod(br.shape)
-    q = torch.stack([x.expand(full) for x in qs]).reshape(robot.n, k, B)
     if cand is None:
-        cand = torch.ones((k, B), dtype=torch.bool, device=q.device)
+        cand = torch.ones((k, B), dtype=torch.bool, device=goal.device)
     else:
         cand = cand.expand(full).reshape(k, B)
     with torch.no_grad():  # a mask: no graph through the parameters' FK
-        valid = _fk_ok(robot, q.detach(), cand, goal.detach(), pose, tol, fk_batch)
+        qd = [x.detach() for x in qs]
+        valid = _fk_ok(robot, qd, full, cand, goal.detach(), pose, tol, fk_batch)
+    q = torch.stack([x.expand(full) for x in qs]).reshape(robot.n, k, B)
     if br.infinite is None:
         inf = torch.zeros((B,), dtype=torch.bool, device=q.device)
     else:
