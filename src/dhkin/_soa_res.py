@@ -23,7 +23,7 @@ def generate_residual(
     tool_entries: Sequence[Sequence[Coef]] | None,
     pose: bool,
 ) -> SoAProgram:
-    """Generate ``fn(qT, P, BT, TT, consts, B, GR, K, TP, TR, CS=None) -> (K, m) bool``.
+    """Generate ``fn(qT, P, BT, TT, consts, B, GR, K, TP, TR, CS=None)``.
 
     Args:
         table: The D-H table (floats only: constant parameters; the base is constant).
@@ -31,32 +31,33 @@ def generate_residual(
         pose: Test the rotation as well as the position.
 
     Returns:
-        The program. ``B`` is the shape of the candidates, ``(K * m,)`` or any shape whose
-        leading dimensions flatten to K and whose last is the m targets (for closed-form IK,
-        ``(2, 2, 2, m)``: shoulder, elbow, wrist); candidate k of target j is entry
-        ``(k, j)`` of that flattening. ``qT[i]`` is joint i's row, any shape that broadcasts
-        to ``B``: a joint that takes fewer distinct values than there are branches (the PUMA's
-        first three) is then computed once per value. ``CS`` holds the rows' cosines and
-        sines (required when ``qT`` is a list of rows), and ``consts`` the constant base
-        columns shaped ``(3, 1, ...)`` with one trailing 1 per dimension of ``B``. ``GR``
-        holds the targets' top 3x4 blocks as (m, 12), row-major, any strides; ``TP`` and
-        ``TR`` are the thresholds of the squared position and rotation residuals. The result
-        says which candidates pass both.
+        The program, returning (K, m) bool: which candidates pass both tests.
+
+        - ``B`` is the shape of the candidates: leading dimensions that flatten to K, and the
+          m targets last (for closed-form IK ``(2, 2, 2, m)``: shoulder, elbow, wrist).
+          Candidate k of target j is entry ``(k, j)`` of that flattening.
+        - ``qT[i]`` is joint i's row, of any shape that broadcasts to ``B``. A joint that takes
+          fewer distinct values than there are branches (the PUMA's first three) is computed
+          once per value, and so is a compared row that depends only on such joints (the
+          PUMA's wrist centre).
+        - ``CS`` holds the rows' cosines and sines (required when ``qT`` is a list of rows).
+        - ``consts`` holds the constant base columns, shaped ``(3, 1, ...)`` with a trailing 1
+          per dimension of ``B``, and the 0-d zero and one.
+        - ``GR`` holds the targets' top 3x4 blocks as (m, 12), row-major, any strides.
+        - ``TP`` and ``TR`` are the thresholds of the squared position and rotation residuals.
     """
     g = _Gen()
     frames, _ = recurse(g, table, None)
     cols = tool_columns(g, frames[-1], tool_entries)
 
     def residual(which: Sequence[int]) -> str:
-        """Sum over columns ``which`` of the squared differences, as a (K, m) tensor."""
+        """Sum over columns ``which`` of the squared differences (broadcastable to ``B``)."""
         acc: str | None = None
         for c in which:
             t, s = cols[c]
             for r in range(3):
-                # expand: a column of constants only (3, 1) broadcasts to the batch
-                row = f"{t}[{r}].expand(B).reshape(K, -1)"
-                # (s v - goal)² = s² (v - goal / s)²
-                diff = g.let(f"torch.add({row}, GR[:, {4 * r + c}], alpha={-1.0 / s!r})")
+                # (s v - goal)² = s² (v - goal / s)², in the row's own (broadcastable) shape
+                diff = g.let(f"torch.add({t}[{r}], GR[:, {4 * r + c}], alpha={-1.0 / s!r})")
                 if acc is None:
                     acc = g.let(
                         f"{diff} * {diff}" if s * s == 1.0 else f"{diff} * {diff} * {s * s!r}"
@@ -73,6 +74,6 @@ def generate_residual(
         "res_soa(qT, P, BT, TT, consts, B, GR, K, TP, TR, CS=None)",
         ["X0, Y0, Z0, O0, ZERO, ONE = consts"],
         g.lines,
-        f"    return {ok}",
+        f"    return {ok}.expand(B).reshape(K, -1)",
         f"fk residual n={len(table.revolute)}",
     )
