@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 
 import dhkin
 from dhkin import fk as fkmod
+from dhkin._fk_autograd import COLUMNS_UP_TO
 from dhkin.fk import dh_modified, dh_standard
 
 PI = math.pi
@@ -405,11 +406,14 @@ def test_errors_are_value_errors() -> None:
 
 
 @pytest.mark.parametrize("name", ["mixed_standard", "mixed_modified", "puma560", "panda"])
-@pytest.mark.parametrize("B", [1, 5, fkmod.SMALL_BATCH + 1, fkmod.CHUNK + 7])
+@pytest.mark.parametrize(
+    "B", [1, 5, fkmod.SMALL_BATCH + 1, COLUMNS_UP_TO + 1, fkmod.CHUNK + 7], ids=str
+)
 def test_backward_equals_plain_autograd(name, B) -> None:
-    """The closed-form backward (saved frames up to SMALL_BATCH, generated VJP above, chunked
-    above CHUNK) equals plain autograd through the recursion, for a random G and for the
-    stride-0 G of ``fk(q).sum()``."""
+    """The closed-form backward (Python floats at batch 1, saved frames up to SMALL_BATCH,
+    the saved columns' VJP in columns up to COLUMNS_UP_TO and in rows above, the chunked
+    replay above CHUNK) equals plain autograd through the recursion, for a random G and for
+    the stride-0 G of ``fk(q).sum()``."""
     if name.startswith("mixed"):  # prismatic joints, offsets, base and tool
         robot = mixed_robot(name == "mixed_modified")
     else:  # no base: the VJP skips the lever arm of the world origin
@@ -422,6 +426,9 @@ def test_backward_equals_plain_autograd(name, B) -> None:
     for loss, loss2 in (
         ((robot.fk(q) * G).sum(), (plain.fk(q2) * G).sum()),
         (robot.fk(q).sum(), plain.fk(q2).sum()),
+        # a transposed upstream gradient, and one broadcast over the batch but not the entries
+        ((robot.fk(q).mT * G).sum(), (plain.fk(q2).mT * G).sum()),
+        ((robot.fk(q) * G[0]).sum(), (plain.fk(q2) * G[0]).sum()),
     ):
         (dq,) = torch.autograd.grad(loss, q)
         (dq2,) = torch.autograd.grad(loss2, q2)

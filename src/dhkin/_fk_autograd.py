@@ -32,6 +32,10 @@ if TYPE_CHECKING:
 
 __all__ = ["fk_closed_form_grad"]
 
+# Up to this many configurations the saved route's backward works on whole (3, B) columns
+# (a fifth of the kernels); above, on (B,) rows, whose fused multiply-adds are faster there.
+COLUMNS_UP_TO = 1024
+
 
 class _FK(torch.autograd.Function):
     @staticmethod
@@ -70,8 +74,9 @@ class _FK(torch.autograd.Function):
             Tb = T.reshape(B, 4, 4)
             return _vjp_frames(chain, frames, Tb, G.reshape(B, 4, 4)).reshape(q.shape), None, None
         if ctx.route == "saved":
-            _, bwd = chain.saving_programs()
-            grad = bwd.fn(tuple(kept), chain._consts(q)[:6], B, G.reshape(B, 16))
+            _, bwd = chain.saving_programs(ctx.columns)
+            G2 = G.reshape(B, 16)
+            grad = bwd.fn(tuple(kept), chain._consts(q)[:6], B, G2 if ctx.columns else _rows(G2))
             return grad.reshape(q.shape), None, None
         # the generated VJP, chunk by chunk: no (B, 6, n) Jacobian, G read in place
         fn = chain.vjp_program().fn
@@ -83,7 +88,7 @@ class _FK(torch.autograd.Function):
         for k in range(0, B, CHUNK):
             sl = slice(k, min(B, k + CHUNK))
             m = sl.stop - k
-            fn(qT[:, sl], [], None, None, consts, m, G2[sl], (C[:, sl], S[:, sl]), out[sl])
+            fn(qT[:, sl], [], None, None, consts, m, _rows(G2[sl]), (C[:, sl], S[:, sl]), out[sl])
         return out.reshape(q.shape), None, None
 
 
@@ -120,7 +125,8 @@ def _forward_tensors(
         assert frames is not None
         kept = (frames,)
     elif B <= CHUNK:  # keep the recursion's columns that the backward reads
-        fwd, _ = chain.saving_programs()
+        ctx.columns = B <= COLUMNS_UP_TO
+        fwd, _ = chain.saving_programs(ctx.columns)
         qT = q.reshape(B, n).t().contiguous()
         out, kept = fwd.fn(qT, [], None, None, chain._consts(qT)[:6], B)
         T = out.view(B, 4, 4)
@@ -129,6 +135,18 @@ def _forward_tensors(
         T = chain.frames(q, all_frames=False)
         ctx.route = "replay"
     return T.reshape(*q.shape[:-1], 4, 4), kept
+
+
+def _rows(G2: torch.Tensor) -> torch.Tensor:
+    """G (B, 16) with each top-block entry a contiguous row (a view of one transposing copy).
+
+    The generated backward reads each entry of G as a (B,) row several times. Strided reads of
+    a dense G touch every cache line of it each time; one copy is cheaper. A G broadcast over
+    the batch (stride 0, as from ``fk(q).sum()``) is read as it is.
+    """
+    if G2.stride(0) == 0:
+        return G2
+    return G2[:, :12].t().contiguous().t()
 
 
 def _vjp_frames(

@@ -96,6 +96,55 @@ def _emit_vjp(
     )
 
 
+def _emit_vjp_columns(
+    g: _Gen,
+    frames: list[list[Col]],
+    cols: list[Col],
+    table: Table,
+    base_at_origin: bool,
+) -> str:
+    """As :func:`_emit_vjp`, in whole (3, B) columns: a few kernels of three rows each.
+
+    Cross and dot products over the column axis take about a fifth of the kernels of the row
+    form, which is what counts in batches of a few thousand; in larger batches the row form's
+    fused multiply-adds are faster (``torch.linalg.cross`` is not vectorised).
+    """
+    modified, revolute = table.modified, table.revolute
+    # G's top-block columns as (3, B) views of the (B, 16) rows: GC[c] is column c
+    GC = g.let("G2.unflatten(1, (4, 4))[:, :3].permute(2, 1, 0)")
+    h, hs = "", 1.0  # h = hs * (the tensor named h)
+    for c, (t, s) in enumerate(cols):
+        cross = f"torch.linalg.cross({t}, {GC}[{c}], dim=0)"
+        if not h:
+            h, hs = g.let(cross), s
+        else:
+            h = g.let(f"torch.add({h}, {cross}, alpha={s / hs!r})")
+    levers: dict[Col, str] = {}
+
+    def lever(origin: Col) -> str:
+        """``h − origin × g_v`` (scale hs), once per distinct origin."""
+        if origin == ("O0", 1.0) and base_at_origin:
+            return h
+        if origin not in levers:
+            t, s = origin
+            cross = f"torch.linalg.cross({t}, {GC}[3], dim=0)"
+            levers[origin] = g.let(f"torch.add({h}, {cross}, alpha={-s / hs!r})")
+        return levers[origin]
+
+    grads: list[str] = []
+    for i, rev in enumerate(revolute):
+        k = i + 1 if modified else i
+        (zt, zs), origin = frames[k][2], frames[k][3]
+        u, us = (lever(origin), hs) if rev else (f"{GC}[3]", 1.0)
+        dot = f"torch.linalg.vecdot({zt}, {u}, dim=0)"
+        grads.append(g.let(dot if zs * us == 1.0 else f"{dot} * {zs * us!r}"))
+    return (
+        f"    if out is None:\n"
+        f"        return torch.stack(({', '.join(grads)},), dim=1)\n"
+        f"    return torch.stack(({', '.join(grads)},), dim=1, out=out)"
+    )
+
+
 def generate_vjp(
     table: Table,
     *,
@@ -132,6 +181,7 @@ def generate_fk_saving(
     tool_entries: Sequence[Sequence[Coef]] | None,
     base_at_origin: bool,
     part: Literal["forward", "backward"],
+    columns: bool = False,
 ) -> SoAProgram:
     """One half of an FK whose backward reuses the forward's columns instead of replaying them.
 
@@ -144,13 +194,15 @@ def generate_fk_saving(
             saved)``, FK as :func:`dhkin._soa.generate` plus the tuple of (3, B) columns the
             backward reads; ``"backward"``: ``fn(S, consts, B, G2, out=None) -> (B, n)``, dL/dq
             from those columns ``S`` and the gradient ``G2`` as in :func:`generate_vjp`.
+        columns: Emit the backward in whole (3, B) columns (fewer, wider kernels: faster for
+            a few thousand configurations) instead of (B,) rows.
     """
     g = _Gen()
     frames, _ = recurse(g, table, None)
     cols = tool_columns(g, frames[-1], tool_entries)
     emit_output(g, [cols])
     mark = len(g.lines)
-    ret = _emit_vjp(g, frames, cols, table, base_at_origin)
+    ret = (_emit_vjp_columns if columns else _emit_vjp)(g, frames, cols, table, base_at_origin)
     back = _live(g.lines[mark:], ret)
     defined = {line.strip().split(" = ", 1)[0] for line in back}
     used = {t for line in back for t in _TOK.findall(line)} | set(_TOK.findall(ret))

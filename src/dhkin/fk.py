@@ -235,11 +235,19 @@ class Chain:
             all_frames=all_frames,
         )
 
-    def saving_programs(self) -> tuple[SoAProgram, SoAProgram]:
-        """FK that keeps the columns its backward needs, and that backward (see _soa_vjp)."""
+    def saving_programs(self, columns: bool) -> tuple[SoAProgram, SoAProgram]:
+        """FK that keeps the columns its backward needs, and that backward (see _soa_vjp).
+
+        Args:
+            columns: The backward in whole (3, B) columns instead of (B,) rows.
+        """
         from ._soa_vjp import generate_fk_saving
 
-        opts = {"tool_entries": _freeze(self._tool_entries), "base_at_origin": self.base_at_origin}
+        opts = {
+            "tool_entries": _freeze(self._tool_entries),
+            "base_at_origin": self.base_at_origin,
+            "columns": columns,
+        }
         return (
             self.generated("fk saving", generate_fk_saving, **opts, part="forward"),
             self.generated("fk saving", generate_fk_saving, **opts, part="backward"),
