@@ -98,9 +98,14 @@ def numba_floor() -> Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, n
     return fk_floor  # type: ignore[no-any-return]
 
 
-def fk_backward(robot: dhkin.DHRobot, q: torch.Tensor) -> None:
-    """FK and the backward pass of its sum, in q (q requires grad)."""
-    robot.fk(q).sum().backward()
+def fk_backward(robot: dhkin.DHRobot, q: torch.Tensor, W: torch.Tensor | None = None) -> None:
+    """FK and the backward pass of its sum (or of ``(fk(q) * W).sum()``), in q (with grad).
+
+    The sum's upstream gradient is one value broadcast over the batch; a weighted sum, like
+    any real loss, gives a dense one.
+    """
+    T = robot.fk(q)
+    (T.sum() if W is None else (T * W).sum()).backward()
 
 
 def pk_fk(chain: object, q: torch.Tensor) -> torch.Tensor:
@@ -136,13 +141,18 @@ def main() -> None:
     print(f"PUMA 560 ({robot.name}), torch {torch.__version__}, threads={torch.get_num_threads()},")
     print(f"pytorch-kinematics {pk.__version__ if hasattr(pk, '__version__') else ''}, device=cpu")
     hdr = (
-        f"{'batch':>7} {'dtype':>7} | {'dhkin fk':>10} {'fk+bwd':>10} {'bwd/fk':>6} | "
+        f"{'batch':>7} {'dtype':>7} | {'dhkin fk':>10} {'fk+bwd':>10} {'bwd/fk':>6} "
+        f"{'dense':>6} | "
         f"{'numba':>9} {'dhkin/numba':>11} | {'pk':>10} {'pk/dhkin':>9} | "
         f"{'rtb':>10} {'rtb/dhkin':>9}"
     )
     print(
         f"ns per configuration (medians of {repeats}, contenders timed in turn); ratios are "
         "medians of per-repeat ratios, > 1 means dhkin is faster, except bwd/fk and dhkin/numba"
+    )
+    print(
+        "fk+bwd: fk(q).sum().backward(); bwd/fk its time over fk's; dense: the same ratio for "
+        "(fk(q) * W).sum().backward(), W random (a dense upstream gradient, as real losses give)"
     )
     print(hdr)
     print("-" * len(hdr))
@@ -159,10 +169,12 @@ def main() -> None:
             floor(qn, *tab, out)
             assert np.abs(out - ref).max() < (1e-4 if dtype == torch.float32 else 1e-10)
             ch = chain.to(dtype=dtype)
+            W = torch.randn(B, 4, 4, generator=g, dtype=dtype)
             s = interleaved(
                 {
                     "fk": partial(robot.fk, q),
                     "bwd": partial(fk_backward, robot, qg),
+                    "dense": partial(fk_backward, robot, qg, W),
                     "numba": partial(floor, qn, *tab, out),
                     "pk": partial(pk_fk, ch, q),
                 },
@@ -178,7 +190,9 @@ def main() -> None:
             rtb_ratio = paired_ratio([x / k * B for x in rtb["rtb"]], rtb["fk"])
             print(
                 f"{B:>7} {str(dtype)[6:]:>7} | {ns(t['fk'], B):>10.1f} {ns(t['bwd'], B):>10.1f} "
-                f"{paired_ratio(s['bwd'], s['fk']):>6.2f} | {ns(t['numba'], B):>9.1f} "
+                f"{paired_ratio(s['bwd'], s['fk']):>6.2f} "
+                f"{paired_ratio(s['dense'], s['fk']):>6.2f} | "
+                f"{ns(t['numba'], B):>9.1f} "
                 f"{paired_ratio(s['fk'], s['numba']):>11.2f} | "
                 f"{ns(t['pk'], B):>10.1f} {paired_ratio(s['pk'], s['fk']):>9.1f} | "
                 f"{ns(t_rtb, B):>10.1f} {rtb_ratio:>9.1f}"

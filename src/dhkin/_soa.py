@@ -250,21 +250,36 @@ def tool_columns(
 
 
 def emit_output(g: _Gen, out_frames: Sequence[Sequence[Col]]) -> None:
-    """Write frames' columns into ``out`` (B, F, 4, 4), allocated if None (one copy)."""
-    cols_out: list[str] = []
+    """Write frames' columns into ``out`` (B, F, 4, 4), allocated if None.
+
+    Without grad, each frame's four (3, B) columns are stacked straight into the frame's top
+    block, seen as (3, B, 4): one pass that transposes while it writes. Stacking first and
+    copying the transposed stack (what autograd and torch.compile need: ``out=`` is not
+    differentiable) reads and writes everything twice.
+    """
+    F = len(out_frames)
+    names: list[str] = []
     for fr in out_frames:
         for t, s in fr:
-            v = t if s == 1.0 else g.let(f"{t} * {s!r}")
-            cols_out.append(f"{v}.expand(3, B)")
-    F = len(out_frames)
-    # (4F, 3, B) columns -> (B, F, 3, 4) view, copied once into the output's top rows
-    top = g.let(f"torch.stack(({', '.join(cols_out)},)).view({F}, 4, 3, B).permute(3, 0, 2, 1)")
+            names.append(t if s == 1.0 else g.let(f"{t} * {s!r}"))
+    cols = [f"{v}.expand(3, B)" for v in names]
+    grad = " or ".join(sorted({f"{v}.requires_grad" for v in names}))
     g.lines.append(
         f"    if out is None:\n"
         f"        out = torch.empty((B, {F}, 4, 4), dtype=ZERO.dtype, device=ZERO.device)"
     )
     g.lines.append("    out[:, :, 3, :] = BOTTOM")
-    g.lines.append(f"    out[:, :, :3, :].copy_({top})")
+    direct = "\n".join(
+        f"        torch.stack(({', '.join(cols[4 * f : 4 * f + 4])},), dim=2, "
+        f"out=out[:, {f}, :3, :].permute(1, 0, 2))"
+        for f in range(F)
+    )
+    g.lines.append(
+        f"    if torch.compiler.is_compiling() or (torch.is_grad_enabled() and ({grad})):\n"
+        f"        top = torch.stack(({', '.join(cols)},)).view({F}, 4, 3, B).permute(3, 0, 2, 1)\n"
+        f"        out[:, :, :3, :].copy_(top)\n"
+        f"    else:\n{direct}"
+    )
 
 
 FK_PROLOGUE = (

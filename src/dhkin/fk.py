@@ -370,14 +370,13 @@ class Chain:
         if B <= CHUNK or grad or is_compiling():
             return fn(qf.t().contiguous(), P, BT, TT, consts, B).reshape(shape)
         # Inference on a large batch: chunks that stay in cache, written into one output.
+        # Every temporary is a chunk's: batch-sized ones (q transposed, its cos and sin) would
+        # be returned to the system when freed and cost page faults on the next call.
         out = torch.empty((B, n + 1 if all_frames else 1, 4, 4), dtype=qf.dtype, device=qf.device)
-        qT = qf.t().contiguous()
-        # cos/sin once for the whole batch: one parallel kernel each, not one per chunk
-        C, S = qT.cos(), qT.sin()
         for k in range(0, B, CHUNK):
             m = min(CHUNK, B - k)
             sl = slice(k, k + m)
-            fn(qT[:, sl], *block_inputs(P, BT, TT, sl), consts, m, (C[:, sl], S[:, sl]), out[sl])
+            fn(qf[sl].t().contiguous(), *block_inputs(P, BT, TT, sl), consts, m, None, out[sl])
         return out.reshape(shape)
 
     def _frames_small(self, q: torch.Tensor, all_frames: bool) -> torch.Tensor:
