@@ -149,6 +149,9 @@ def test_matches_rtb_jacob0_and_jacobe(t: dict[str, Any]) -> None:
     qt = torch.tensor(q)
     np.testing.assert_allclose(jacobian(ours, qt).numpy(), J0, rtol=0, atol=1e-12)
     np.testing.assert_allclose(jacobian(ours, qt, frame="tool").numpy(), Je, rtol=0, atol=1e-12)
+    # one configuration: the code on Python floats
+    np.testing.assert_allclose(jacobian(ours, qt[0]).numpy(), J0[0], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(jacobian(ours, qt[1], frame="tool").numpy(), Je[1], atol=1e-12)
     # the generated path (tensor parameters) and the matrix path (small constant batch) agree
     tens = ours.replace(d=torch.tensor(t["d"]))
     np.testing.assert_allclose(jacobian(tens, qt).numpy(), J0, rtol=0, atol=1e-12)
@@ -286,6 +289,8 @@ def test_gradcheck_joints(modified: bool, frame: Frame) -> None:
     robot = random_robot(7, 4, modified=modified)
     q = torch.rand(2, 4, dtype=F64, requires_grad=True)
     assert torch.autograd.gradcheck(lambda x: robot.jacobian(x, frame=frame), (q,))
+    q1 = q[0].detach().requires_grad_()  # one configuration with grad: not the float path
+    assert torch.autograd.gradcheck(lambda x: robot.jacobian(x, frame=frame), (q1,))
     # the generated path, reached through a tensor parameter
     tens = robot.replace(a=robot.a.clone())
     assert torch.autograd.gradcheck(lambda x: tens.jacobian(x, frame=frame), (q,))
@@ -354,6 +359,10 @@ def test_errors() -> None:
         robot.jacobian(torch.full((6,), math.nan))
     J = robot.jacobian(torch.full((6,), math.nan), check=False)
     assert J.shape == (6, 6)
+    with pytest.raises(InputValueError, match="q"):
+        robot.jacobian(torch.full((1, 6), math.inf))
+    J = robot.jacobian(torch.full((1, 6), math.inf), check=False)  # math.cos(inf) raises
+    assert J.shape == (1, 6, 6) and not J.isfinite().all()
     assert issubclass(InputValueError, dhkin.DHKinError)
 
 

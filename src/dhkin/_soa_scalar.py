@@ -81,13 +81,65 @@ def _entry(col: Col, k: int) -> str:
     return f"{t}_{k}" if s == 1.0 else f"{s!r} * {t}_{k}"
 
 
+def _emit_jacobian(
+    g: _Gen, frames: list[list[Col]], cols: list[Col], table: Table, tool_frame: bool
+) -> list[str]:
+    """The (6, n) Jacobian's entries, row-major.
+
+    ``v = z × (p − o)``, ``w = z`` per revolute joint, ``v = z``, ``w = 0`` per prismatic one;
+    both rotated into the tool frame by ``Rᵀ`` with ``tool_frame``.
+    """
+    pt, ps = cols[3]
+    levers: dict[Col, list[str]] = {}
+
+    def lever(origin: Col) -> list[str]:
+        """``p − o`` from the axis point to the tool point, once per distinct point."""
+        if origin not in levers:
+            ot, os_ = origin
+            levers[origin] = [
+                g.let(f"{_entry((pt, ps), k)} - {_entry((ot, os_), k)}") for k in range(3)
+            ]
+        return levers[origin]
+
+    v_cols: list[list[str]] = []
+    w_cols: list[list[str]] = []
+    for i, rev in enumerate(table.revolute):
+        fr = frames[i + 1 if table.modified else i]
+        z = [_entry(fr[2], k) for k in range(3)]
+        if rev:
+            d = lever(fr[3])
+            v = [
+                f"({z[(k + 1) % 3]}) * {d[(k + 2) % 3]} - ({z[(k + 2) % 3]}) * {d[(k + 1) % 3]}"
+                for k in range(3)
+            ]
+            w = z
+        else:
+            v, w = z, ["0.0"] * 3
+        v_cols.append([g.let(e) for e in v])
+        w_cols.append([e if e == "0.0" else g.let(e) for e in w])
+    if tool_frame:  # rows of R^T u: the tool's axes dotted with u
+        R = [[_entry(cols[c], k) for k in range(3)] for c in range(3)]
+
+        def rotate(u: list[str]) -> list[str]:
+            return [
+                g.let(" + ".join(f"({R[c][k]}) * {u[k]}" for k in range(3) if u[k] != "0.0"))
+                if any(x != "0.0" for x in u)
+                else "0.0"
+                for c in range(3)
+            ]
+
+        v_cols = [rotate(u) for u in v_cols]
+        w_cols = [rotate(u) for u in w_cols]
+    return [c[r] for r in range(3) for c in v_cols] + [c[r] for r in range(3) for c in w_cols]
+
+
 def generate_scalar(
     table: Table,
     *,
     tool_entries: Sequence[Sequence[Coef]] | None,
-    part: Literal["fk", "forward", "backward"],
+    part: Literal["fk", "forward", "backward", "jacobian", "jacobian tool"],
 ) -> SoAProgram:
-    """Generate FK of one configuration on Python floats, or one half of FK with its backward.
+    """Generate a program for one configuration on Python floats: FK, FK's halves, or J.
 
     Args:
         table: The D-H table (floats only: constant parameters).
@@ -97,7 +149,9 @@ def generate_scalar(
             entries column by column; ``"forward"``: ``fn(qT, BASE) -> (list, S)``, the same and
             the floats ``S`` the backward reads; ``"backward"``: ``fn(S, T, G) -> list``, dL/dq
             (n floats) from ``S``, the pose ``T`` (16 floats) and ``G = dL/dT`` (16 floats,
-            row-major).
+            row-major); ``"jacobian"`` and ``"jacobian tool"``: ``fn(qT, BASE) -> list``, the
+            6 n row-major entries of the (6, n) geometric Jacobian (rows v, w) of the tool point
+            in the world frame or in the tool frame.
 
     Returns:
         The program.
@@ -113,6 +167,10 @@ def generate_scalar(
     if part == "fk":
         ret = f"    return [{', '.join(pose)}]"
         return build("fk_scalar(qT, BASE)", prologue, g.lines, ret, f"fk scalar {label}", namespace)
+    if part in ("jacobian", "jacobian tool"):
+        J = _emit_jacobian(g, frames, cols, table, part == "jacobian tool")
+        ret = f"    return [{', '.join(J)}]"
+        return build("jac_scalar(qT, BASE)", prologue, g.lines, ret, f"{part} {label}", namespace)
 
     # what the backward reads: each joint's axis and axis point, as (name, scale) columns
     axes = [frames[i + 1 if table.modified else i] for i in range(len(table.revolute))]

@@ -294,19 +294,28 @@ class Chain:
             and not is_compiling()
         )
 
-    def fk_scalar(self, q: torch.Tensor, *, check: bool) -> torch.Tensor:
-        """Tool pose (..., 4, 4) of one configuration q (..., n), computed on Python floats.
+    def run_scalar(
+        self, part: str, q: torch.Tensor, shape: tuple[int, ...], *, check: bool
+    ) -> torch.Tensor | None:
+        """Program ``part`` of :meth:`scalar_program` for one configuration q (..., n).
 
-        The arithmetic is float64 whatever q's dtype; the result is rounded to it once.
+        The arithmetic is float64 whatever q's dtype; the result, a tensor of ``shape``, is
+        rounded to it once. None where the floats cannot take q (an infinity, with checks off:
+        ``math.cos`` raises where tensors give NaN).
         """
         v = floats(q)
         if check:
             check_finite_floats(v, "q")
         try:
-            T = cast("list[float]", self.scalar_program("fk").fn(v, self.base_floats))
-        except ValueError:  # math.cos of an infinity (check=False): tensors give NaN instead
-            return self.frames(q, all_frames=False)
-        return from_floats(T, q, (*q.shape[:-1], 4, 4))
+            values = cast("list[float]", self.scalar_program(part).fn(v, self.base_floats))
+        except ValueError:
+            return None
+        return from_floats(values, q, shape)
+
+    def fk_scalar(self, q: torch.Tensor, *, check: bool) -> torch.Tensor:
+        """Tool pose (..., 4, 4) of one configuration q (..., n), computed on Python floats."""
+        T = self.run_scalar("fk", q, (*q.shape[:-1], 4, 4), check=check)
+        return self.frames(q, all_frames=False) if T is None else T
 
     def param_batch_shape(self) -> torch.Size:
         """Broadcast batch shape of the tensor parameters (transforms without matrix dims)."""

@@ -11,8 +11,12 @@ applied), as Robotics Toolbox's ``jacob0``. Joint i's axis is ``z`` of ``fk_all`
 With ``frame="tool"`` the same twist is expressed in the tool frame (``jacobe``): both halves are
 rotated by ``R_toolᵀ``.
 
-Two evaluation paths give the same result, both differentiable in q and in tensor D-H
-parameters, base and tool:
+Three evaluation paths give the same result:
+
+- one configuration on the CPU of a robot with constant parameters, without grad: generated
+  code on Python floats (:mod:`dhkin._soa_scalar`), for control loops;
+
+and two that are differentiable in q and in tensor D-H parameters, base and tool:
 
 - code generated once per robot (:mod:`dhkin._soa_jac`) in the structure-of-arrays layout of FK:
   a forward recursion and cross products for the world frame, a backward recursion from the
@@ -30,7 +34,7 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 import torch
 
-from ._checks import is_compiling
+from ._checks import check_finite, is_compiling
 from ._soa import SoAProgram, cached
 from ._soa_jac import generate_jacobian
 from .errors import InputValueError
@@ -144,9 +148,16 @@ def jacobian(
                 [2., 1.]])
     """
     tool_frame = check_frame(frame)
-    q = robot._check_q(q, check=check)
+    q = robot._check_q(q, check=False)
     chain = robot._chain
     n = chain.n
+    if chain.takes_scalar(q) and not (q.requires_grad and torch.is_grad_enabled()):
+        part = "jacobian tool" if tool_frame else "jacobian"  # one configuration: floats
+        J = chain.run_scalar(part, q, (*q.shape[:-1], 6, n), check=check)
+        if J is not None:
+            return J
+    elif check:
+        check_finite(q, "q")
     if chain.constant:
         batch = q.shape[:-1]
         B = math.prod(batch)
