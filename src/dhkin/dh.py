@@ -283,7 +283,9 @@ class DHRobot:
 
         Returns:
             Tool poses in the world frame, (..., 4, 4), dtype and device of q. The batch is the
-            broadcast of q's leading dimensions and those of batched parameters.
+            broadcast of q's leading dimensions and those of batched parameters. One
+            configuration on the CPU (constant parameters) is computed in float64 on Python
+            floats and rounded to q's dtype.
         """
         chain = self._chain
         qc = self._check_q(q, check=False)
