@@ -189,8 +189,8 @@ def test_one_configuration_equals_its_row_in_a_batch(modified, dtype) -> None:
     st.floats(-3, 3),
 )
 def test_one_configuration_property(rows, modified, q0) -> None:
-    """Random tables: FK of one configuration and its gradient on Python floats equal the
-    batched matrix path and its backward."""
+    """Random tables: FK, fk_all, the Jacobian and FK's gradient of one configuration on
+    Python floats equal the batched matrix path and its backward."""
     links = [
         dhkin.Revolute(d=d, a=a, alpha=al, offset=o, theta=th)
         if rev
@@ -206,6 +206,9 @@ def test_one_configuration_property(rows, modified, q0) -> None:
     G = torch.randn(4, 4, dtype=torch.float64)
     one, two = robot.fk(q), robot.fk(q2)
     torch.testing.assert_close(one, two[0], atol=1e-12, rtol=0)
+    torch.testing.assert_close(robot.fk_all(q.detach()), robot.fk_all(q2)[0], atol=1e-12, rtol=0)
+    J, J2 = robot.jacobian(q.detach()), robot.jacobian(q2.detach())[0]
+    torch.testing.assert_close(J, J2, atol=1e-12, rtol=0)
     (dq,) = torch.autograd.grad((one * G).sum(), q)
     (dq2,) = torch.autograd.grad((two * G).sum(), q2)
     torch.testing.assert_close(dq, dq2[0], atol=1e-11, rtol=0)
@@ -374,9 +377,10 @@ def test_error_nan_inf(bad, shape, grad) -> None:
     q = torch.zeros(*shape, 6)
     q.view(-1, 6)[-1, 2] = bad
     q.requires_grad_(grad)
-    with pytest.raises(dhkin.DHKinError, match="q: expected finite"):
-        seed_puma().fk(q)
-    assert not seed_puma().fk(q, check=False).isfinite().all()  # skipped on request
+    for fk in (seed_puma().fk, seed_puma().fk_all):
+        with pytest.raises(dhkin.DHKinError, match="q: expected finite"):
+            fk(q)
+        assert not fk(q, check=False).isfinite().all()  # skipped on request
 
 
 def test_error_empty_table_and_convention() -> None:

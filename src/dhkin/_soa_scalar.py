@@ -137,21 +137,25 @@ def generate_scalar(
     table: Table,
     *,
     tool_entries: Sequence[Sequence[Coef]] | None,
-    part: Literal["fk", "forward", "backward", "jacobian", "jacobian tool"],
+    part: Literal["fk", "fk all", "forward", "backward", "jacobian", "jacobian tool"],
 ) -> SoAProgram:
     """Generate a program for one configuration on Python floats: FK, FK's halves, or J.
 
     Args:
         table: The D-H table (floats only: constant parameters).
         tool_entries: None for no tool, else the tool's 3x4 entries as floats.
-        part: ``"fk"``: ``fn(qT, BASE) -> list``, the 16 row-major entries of the tool pose,
-            for ``qT`` a sequence of n floats and ``BASE`` the constant base's 12 top-block
-            entries column by column; ``"forward"``: ``fn(qT, BASE) -> (list, S)``, the same and
-            the floats ``S`` the backward reads; ``"backward"``: ``fn(S, T, G) -> list``, dL/dq
-            (n floats) from ``S``, the pose ``T`` (16 floats) and ``G = dL/dT`` (16 floats,
-            row-major); ``"jacobian"`` and ``"jacobian tool"``: ``fn(qT, BASE) -> list``, the
-            6 n row-major entries of the (6, n) geometric Jacobian (rows v, w) of the tool point
-            in the world frame or in the tool frame.
+        part: What the program computes, for ``qT`` a sequence of n floats and ``BASE`` the
+            constant base's 12 top-block entries, column by column:
+
+            - ``"fk"``: ``fn(qT, BASE) -> list``, the 16 row-major entries of the tool pose;
+            - ``"fk all"``: the same for the n + 1 frames of ``fk_all``, frame after frame;
+            - ``"forward"``: ``fn(qT, BASE) -> (list, S)``, the tool pose and the floats ``S``
+              that the backward reads;
+            - ``"backward"``: ``fn(S, T, G) -> list``, dL/dq (n floats) from ``S``, the pose
+              ``T`` (16 floats) and ``G = dL/dT`` (16 floats, row-major);
+            - ``"jacobian"``, ``"jacobian tool"``: ``fn(qT, BASE) -> list``, the 6 n row-major
+              entries of the (6, n) geometric Jacobian (rows v, w) of the tool point, in the
+              world frame or in the tool frame.
 
     Returns:
         The program.
@@ -167,6 +171,17 @@ def generate_scalar(
     if part == "fk":
         ret = f"    return [{', '.join(pose)}]"
         return build("fk_scalar(qT, BASE)", prologue, g.lines, ret, f"fk scalar {label}", namespace)
+    if part == "fk all":
+        bottom = ["0.0", "0.0", "0.0", "1.0"]
+        ents = [
+            e
+            for fr in frames
+            for e in [_entry(fr[c], r) for r in range(3) for c in range(4)] + bottom
+        ]
+        ret = f"    return [{', '.join(ents)}]"
+        return build(
+            "fk_all_scalar(qT, BASE)", prologue, g.lines, ret, f"fk all scalar {label}", namespace
+        )
     if part in ("jacobian", "jacobian tool"):
         J = _emit_jacobian(g, frames, cols, table, part == "jacobian tool")
         ret = f"    return [{', '.join(J)}]"

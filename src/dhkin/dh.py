@@ -310,7 +310,16 @@ class DHRobot:
             (..., n + 1, 4, 4): index 0 is the base, index i is ``base @ A_1 ... A_i``; the tool
             is not applied.
         """
-        return self._chain.frames(self._check_q(q, check=check), all_frames=True)
+        chain = self._chain
+        qc = self._check_q(q, check=False)
+        if chain.takes_scalar(qc) and not (qc.requires_grad and torch.is_grad_enabled()):
+            shape = (*qc.shape[:-1], self.n + 1, 4, 4)  # one configuration: Python floats
+            frames = chain.run_scalar("fk all", qc, shape, check=check)
+            if frames is not None:
+                return frames
+        elif check:
+            check_finite(qc, "q")
+        return chain.frames(qc, all_frames=True)
 
     def jacobian(
         self, q: torch.Tensor, *, frame: Literal["base", "tool"] = "base", check: bool = True
