@@ -104,8 +104,15 @@ def fk_backward(robot: dhkin.DHRobot, q: torch.Tensor, W: torch.Tensor | None = 
     The sum's upstream gradient is one value broadcast over the batch; a weighted sum, like
     any real loss, gives a dense one.
     """
+    q.grad = None  # as after optimizer.zero_grad(): each backward sets the gradient
     T = robot.fk(q)
     (T.sum() if W is None else (T * W).sum()).backward()
+
+
+def noop_backward(fn: type[torch.autograd.Function], q: torch.Tensor) -> None:
+    """The autograd round trip of ``fn`` timed like :func:`fk_backward`."""
+    q.grad = None
+    fn.apply(q).sum().backward()  # type: ignore[no-untyped-call]
 
 
 def pk_fk(chain: object, q: torch.Tensor) -> torch.Tensor:
@@ -213,7 +220,7 @@ def main() -> None:
         q = torch.rand(B, robot.n, dtype=torch.float64)
         qg = q.clone().requires_grad_()
         s = interleaved(
-            {"fk": partial(robot.fk, q), "noop": lambda qg=qg: _Noop.apply(qg).sum().backward()},
+            {"fk": partial(robot.fk, q), "noop": partial(noop_backward, _Noop, qg)},
             repeats,
         )
         print(

@@ -7,12 +7,14 @@ test_fk_rtb.py and test_urdf.py; here the checks are structural and against clos
 from __future__ import annotations
 
 import math
+import warnings
 
 import pytest
 import seed_tables
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from torch.autograd import forward_ad
 
 import dhkin
 from dhkin import fk as fkmod
@@ -151,6 +153,38 @@ def test_one_configuration_takes_the_float_path() -> None:
     assert not chain.takes_scalar(torch.zeros(robot.n, dtype=torch.float16))
     batched = robot.replace(d=robot.d.clone().requires_grad_())
     assert not batched._chain.takes_scalar(torch.zeros(robot.n, dtype=torch.float64))
+
+
+def test_one_configuration_under_tracers_and_transforms() -> None:
+    """Python floats would escape a trace or a transform: torch.jit.trace, vmap and
+    forward-mode AD of one configuration take the tensor paths and stay correct."""
+    robot = mixed_robot(False)
+    q = torch.rand(4, robot.n, dtype=torch.float64)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the tracer warns about Python values in the model
+        traced = torch.jit.trace(lambda x: robot.fk(x, check=False), (q[0],), check_trace=False)
+    torch.testing.assert_close(traced(q[1]), robot.fk(q[1]), atol=1e-12, rtol=0)
+    for f in (robot.fk, robot.fk_all, robot.jacobian):
+        got = torch.vmap(lambda x, f=f: f(x, check=False))(q)
+        torch.testing.assert_close(got, f(q), atol=1e-12, rtol=0)
+    v = torch.rand(robot.n, dtype=torch.float64)
+    with forward_ad.dual_level():
+        T = robot.fk(forward_ad.make_dual(q[0], v))
+        dp = forward_ad.unpack_dual(T).tangent[:3, 3]
+    torch.testing.assert_close(dp, robot.jacobian(q[0])[:3] @ v, atol=1e-12, rtol=0)
+
+
+def test_one_configuration_with_an_infinity_and_checks_off() -> None:
+    """NaN and Inf with checks off give what the tensor paths give (at batch 1 and above),
+    for a revolute and for a prismatic joint."""
+    robot = mixed_robot(True)
+    for j in (0, 1):  # joint 1 is prismatic
+        q = torch.zeros(2, robot.n, dtype=torch.float64)
+        q[:, j] = math.inf
+        for f in (robot.fk, robot.fk_all, robot.jacobian):
+            one, two = f(q[0], check=False), f(q, check=False)[0]
+            assert torch.equal(one.isnan(), two.isnan())
+            torch.testing.assert_close(one, two, equal_nan=True, atol=1e-12, rtol=0)
 
 
 @pytest.mark.parametrize("modified", [False, True])

@@ -24,8 +24,8 @@ from typing import TYPE_CHECKING, Any
 
 import torch
 
-from ._checks import check_finite_floats, is_compiling
-from .fk import CHUNK, SMALL_BATCH, Chain, floats, from_floats
+from ._checks import is_compiling
+from .fk import CHUNK, SMALL_BATCH, Chain, finite_floats, from_floats
 
 if TYPE_CHECKING:
     from .dh import DHRobot
@@ -78,7 +78,7 @@ class _FK(torch.autograd.Function):
             G2 = G.reshape(B, 16)
             grad = bwd.fn(tuple(kept), chain._consts(q)[:6], B, G2 if ctx.columns else _rows(G2))
             return grad.reshape(q.shape), None, None
-        # the generated VJP, chunk by chunk: no (B, 6, n) Jacobian, G read in place
+        # the generated VJP, chunk by chunk: no (B, 6, n) Jacobian, G's rows made contiguous
         fn = chain.vjp_program().fn
         G2 = G.reshape(B, 16)
         qT = q.reshape(B, n).t().contiguous()
@@ -95,15 +95,12 @@ class _FK(torch.autograd.Function):
 def _forward_floats(ctx: Any, chain: Chain, q: torch.Tensor, check: bool) -> torch.Tensor | None:
     """The pose of one configuration on Python floats; what the backward reads goes in ctx.
 
-    Returns None where the arithmetic cannot take q (an infinity, with checks off).
+    Returns None for NaN or Inf in q with checks off (see :meth:`Chain.run_scalar`).
     """
-    v = floats(q)
-    if check:
-        check_finite_floats(v, "q")
-    try:
-        values, ctx.floats = chain.scalar_program("forward").fn(v, chain.base_floats)
-    except ValueError:  # math.cos of an infinity: the tensor routes give NaN instead
+    v = finite_floats(q, check=check)
+    if v is None:
         return None
+    values, ctx.floats = chain.scalar_program("forward").fn(v, chain.base_floats)
     ctx.pose = values
     ctx.route = "scalar"
     return from_floats(values, q, (*q.shape[:-1], 4, 4))

@@ -10,8 +10,9 @@ receives
 where ``z_i``, ``o_i`` are the joint's axis and a point on it, and ``g_v = G_3`` the gradient of
 ``p``. This is ``Jᵀ (g_v, w)`` without materialising the (B, 6, n) Jacobian (see
 :mod:`dhkin._fk_autograd`). The program replays the D-H recursion (the emitter shared with FK),
-reads the entries of G as strided ``(B,)`` rows of the ``(B, 16)`` gradient (no transposing copy),
-and emits only ``(B,)`` row kernels after that:
+reads the entries of G as ``(B,)`` rows of the ``(B, 16)`` gradient with any strides (the caller
+passes a dense G through one transposing copy, and a G broadcast over the batch as it is), and
+emits only ``(B,)`` row kernels after that:
 
 - ``h``: three chains of eight multiply-adds;
 - ``h − o × g_v``: two multiply-adds per row, once per distinct axis point (joints on one wrist

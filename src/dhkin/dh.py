@@ -285,7 +285,8 @@ class DHRobot:
             Tool poses in the world frame, (..., 4, 4), dtype and device of q. The batch is the
             broadcast of q's leading dimensions and those of batched parameters. One
             configuration on the CPU (constant parameters) is computed in float64 on Python
-            floats and rounded to q's dtype.
+            floats and rounded to q's dtype, so float32 results can differ from those of the
+            same q inside a batch by rounding (~1e-7).
         """
         chain = self._chain
         qc = self._check_q(q, check=False)
@@ -308,7 +309,8 @@ class DHRobot:
 
         Returns:
             (..., n + 1, 4, 4): index 0 is the base, index i is ``base @ A_1 ... A_i``; the tool
-            is not applied.
+            is not applied. One configuration on the CPU without grad (constant parameters) is
+            computed in float64 on Python floats and rounded to q's dtype.
         """
         chain = self._chain
         qc = self._check_q(q, check=False)

@@ -22,6 +22,7 @@ from typing import cast
 
 import numpy as np
 import torch
+from torch.autograd import forward_ad
 
 from ._checks import check_finite_floats, is_compiling
 from ._soa import Coef, SoAProgram, Table, cached, cos_sin_const, generate
@@ -30,8 +31,13 @@ from .links import Link, Param
 __all__ = ["Chain", "block_inputs", "dh_modified", "dh_standard"]
 
 SMALL_BATCH = 16  # at most this many configurations take the matrix path
-_NP_DTYPES = {torch.float32: np.float32, torch.float64: np.float64}  # FK on Python floats
 CHUNK = 16384  # configurations per cache-sized block of the no-grad path
+
+_NP_DTYPES = {torch.float32: np.float32, torch.float64: np.float64}  # FK on Python floats
+# functorch transforms (vmap, grad, jvp) wrap their tensors; unknown: assume wrapped
+_wrapped: Callable[[torch.Tensor], bool] = getattr(
+    torch._C._functorch, "is_functorch_wrapped_tensor", lambda t: True
+)
 
 
 def dh_standard(
@@ -285,13 +291,20 @@ class Chain:
         return prog
 
     def takes_scalar(self, q: torch.Tensor) -> bool:
-        """Whether FK of q runs on Python floats: constant parameters, one CPU configuration."""
+        """Whether FK of q runs on Python floats: constant parameters, one CPU configuration.
+
+        Never while something records tensor operations that floats would escape: a
+        torch.compile or torch.jit trace, a functorch transform, forward-mode AD.
+        """
         return (
             self.constant
             and q.numel() == self.n
             and q.is_cpu
             and q.dtype in _NP_DTYPES
             and not is_compiling()
+            and not torch.jit.is_tracing()
+            and getattr(forward_ad, "_current_level", 0) < 0  # no dual level: no tangents
+            and not _wrapped(q)
         )
 
     def run_scalar(
@@ -300,16 +313,13 @@ class Chain:
         """Program ``part`` of :meth:`scalar_program` for one configuration q (..., n).
 
         The arithmetic is float64 whatever q's dtype; the result, a tensor of ``shape``, is
-        rounded to it once. None where the floats cannot take q (an infinity, with checks off:
-        ``math.cos`` raises where tensors give NaN).
+        rounded to it once. None for NaN or Inf in q with ``check`` off: the tensor paths then
+        give what tensor arithmetic gives (``math.cos`` raises on an infinity).
         """
-        v = floats(q)
-        if check:
-            check_finite_floats(v, "q")
-        try:
-            values = cast("list[float]", self.scalar_program(part).fn(v, self.base_floats))
-        except ValueError:
+        v = finite_floats(q, check=check)
+        if v is None:
             return None
+        values = cast("list[float]", self.scalar_program(part).fn(v, self.base_floats))
         return from_floats(values, q, shape)
 
     def fk_scalar(self, q: torch.Tensor, *, check: bool) -> torch.Tensor:
@@ -447,6 +457,20 @@ def floats(t: torch.Tensor) -> list[float]:
     for _ in range(t.dim() - 1):
         v = v[0]
     return cast("list[float]", v)
+
+
+def finite_floats(q: torch.Tensor, *, check: bool) -> list[float] | None:
+    """The entries of one configuration q as floats; None if one is NaN or Inf.
+
+    Raises:
+        InputValueError: If ``check`` and an entry is NaN or Inf.
+    """
+    v = floats(q)
+    if all(map(math.isfinite, v)):
+        return v
+    if check:
+        check_finite_floats(v, "q")
+    return None
 
 
 def from_floats(values: list[float], like: torch.Tensor, shape: tuple[int, ...]) -> torch.Tensor:

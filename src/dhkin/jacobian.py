@@ -138,7 +138,9 @@ def jacobian(
     Returns:
         (..., 6, n): rows ``(v, w)``, in m/s and rad/s per unit joint rate (rad/s or m/s). The
         batch is the broadcast of q's leading dimensions and those of batched parameters; dtype
-        and device of q. Differentiable in q and in tensor parameters, base and tool.
+        and device of q. Differentiable in q and in tensor parameters, base and tool. One
+        configuration on the CPU without grad (constant parameters) is computed in float64 on
+        Python floats and rounded to q's dtype.
 
     Example:
         >>> import dhkin, torch
