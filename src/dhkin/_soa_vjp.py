@@ -42,6 +42,16 @@ from ._soa_jac import _TOK, Row, _Jac, _live
 __all__ = ["generate_fk_saving", "generate_vjp"]
 
 
+def _stack_return(grads: list[str]) -> str:
+    """The return statement: the (B,) rows of dL/dq stacked into (B, n), into ``out`` if given."""
+    rows = ", ".join(grads)
+    return (
+        f"    if out is None:\n"
+        f"        return torch.stack(({rows},), dim=1)\n"
+        f"    return torch.stack(({rows},), dim=1, out=out)"
+    )
+
+
 def _emit_vjp(
     g: _Gen,
     frames: list[list[Col]],
@@ -90,19 +100,11 @@ def _emit_vjp(
         dot: Row = jg.row_product([(f"{zt}[{r}]", u[r], zs) for r in range(3)])
         assert dot is not None
         grads.append(dot[0])
-    return (
-        f"    if out is None:\n"
-        f"        return torch.stack(({', '.join(grads)},), dim=1)\n"
-        f"    return torch.stack(({', '.join(grads)},), dim=1, out=out)"
-    )
+    return _stack_return(grads)
 
 
 def _emit_vjp_columns(
-    g: _Gen,
-    frames: list[list[Col]],
-    cols: list[Col],
-    table: Table,
-    base_at_origin: bool,
+    g: _Gen, frames: list[list[Col]], cols: list[Col], table: Table, base_at_origin: bool
 ) -> str:
     """As :func:`_emit_vjp`, in whole (3, B) columns: a few kernels of three rows each.
 
@@ -139,11 +141,7 @@ def _emit_vjp_columns(
         u, us = (lever(origin), hs) if rev else (f"{GC}[3]", 1.0)
         dot = f"torch.linalg.vecdot({zt}, {u}, dim=0)"
         grads.append(g.let(dot if zs * us == 1.0 else f"{dot} * {zs * us!r}"))
-    return (
-        f"    if out is None:\n"
-        f"        return torch.stack(({', '.join(grads)},), dim=1)\n"
-        f"    return torch.stack(({', '.join(grads)},), dim=1, out=out)"
-    )
+    return _stack_return(grads)
 
 
 def generate_vjp(
