@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 import torch
 
 from ._checks import is_compiling
-from .fk import CHUNK, SMALL_BATCH, Chain, finite_floats, from_floats
+from .fk import CHUNK, SMALL_BATCH, Chain, finite_floats, from_floats, joint_rows
 
 if TYPE_CHECKING:
     from .dh import DHRobot
@@ -81,7 +81,7 @@ class _FK(torch.autograd.Function):
         # the generated VJP, chunk by chunk: no (B, 6, n) Jacobian, G's rows made contiguous
         fn = chain.vjp_program().fn
         G2 = G.reshape(B, 16)
-        qT = q.reshape(B, n).t().contiguous()
+        qT = joint_rows(q.reshape(B, n))
         consts = chain._consts(qT)[:6]
         C, S = qT.cos(), qT.sin()
         out = torch.empty((B, n), dtype=q.dtype, device=q.device)
@@ -124,7 +124,7 @@ def _forward_tensors(
     elif B <= CHUNK:  # keep the recursion's columns that the backward reads
         ctx.columns = B <= COLUMNS_UP_TO
         fwd, _ = chain.saving_programs(ctx.columns)
-        qT = q.reshape(B, n).t().contiguous()
+        qT = joint_rows(q.reshape(B, n))
         out, kept = fwd.fn(qT, [], None, None, chain._consts(qT)[:6], B)
         T = out.view(B, 4, 4)
         ctx.route = "saved"

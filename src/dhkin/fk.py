@@ -28,7 +28,7 @@ from ._checks import check_finite_floats, is_compiling
 from ._soa import Coef, SoAProgram, Table, cached, cos_sin_const, generate
 from .links import Link, Param
 
-__all__ = ["Chain", "block_inputs", "dh_modified", "dh_standard"]
+__all__ = ["Chain", "block_inputs", "dh_modified", "dh_standard", "joint_rows"]
 
 SMALL_BATCH = 16  # at most this many configurations take the matrix path
 CHUNK = 16384  # configurations per cache-sized block of the no-grad path
@@ -387,7 +387,7 @@ class Chain:
             qf.requires_grad or bool(P) or BT is not None or TT is not None
         )
         if B <= CHUNK or grad or is_compiling():
-            return fn(qf.t().contiguous(), P, BT, TT, consts, B).reshape(shape)
+            return fn(joint_rows(qf), P, BT, TT, consts, B).reshape(shape)
         # Inference on a large batch: chunks that stay in cache, written into one output.
         # Every temporary is a chunk's: batch-sized ones (q transposed, its cos and sin) would
         # be returned to the system when freed and cost page faults on the next call.
@@ -395,7 +395,7 @@ class Chain:
         for k in range(0, B, CHUNK):
             m = min(CHUNK, B - k)
             sl = slice(k, k + m)
-            fn(qf[sl].t().contiguous(), *block_inputs(P, BT, TT, sl), consts, m, None, out[sl])
+            fn(joint_rows(qf[sl]), *block_inputs(P, BT, TT, sl), consts, m, None, out[sl])
         return out.reshape(shape)
 
     def _frames_small(self, q: torch.Tensor, all_frames: bool) -> torch.Tensor:
@@ -449,6 +449,17 @@ class Chain:
         if self.tool_c is not None:
             T = mul(T, tool)
         return T.view(B, 4, 4), stacked  # T is its own tensor: stack copied the frames
+
+
+def joint_rows(q: torch.Tensor) -> torch.Tensor:
+    """Joint values (B, n) as contiguous (n, B) rows, the generated programs' layout.
+
+    torch's transposing copy of a narrow matrix is slow: from about a thousand configurations
+    on, stacking its n columns takes half the time or less (a third at 16,384).
+    """
+    if q.shape[0] >= 1024:
+        return torch.stack(q.unbind(-1))
+    return q.t().contiguous()
 
 
 def floats(t: torch.Tensor) -> list[float]:

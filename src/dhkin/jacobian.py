@@ -38,7 +38,7 @@ from ._checks import check_finite, is_compiling
 from ._soa import SoAProgram, cached
 from ._soa_jac import generate_jacobian
 from .errors import InputValueError
-from .fk import Chain, block_inputs
+from .fk import Chain, block_inputs, joint_rows
 
 if TYPE_CHECKING:
     from .dh import DHRobot
@@ -179,12 +179,12 @@ def jacobian(
         t is not None and t.requires_grad for t in (qf, *P, BT, TT)
     )
     if B <= CHUNK or grad or is_compiling():
-        return fn(qf.t().contiguous(), P, BT, TT, consts, B).reshape(shape)
+        return fn(joint_rows(qf), P, BT, TT, consts, B).reshape(shape)
     # Inference on a large batch: chunks that stay in cache, written into one output. The
     # transcendental kernels run once on the whole batch: torch parallelises them even when
     # small, and each parallel region is a synchronisation (costly on a loaded machine).
     out = torch.empty((B, 6 * n), dtype=qf.dtype, device=qf.device)
-    qT = qf.t().contiguous()
+    qT = joint_rows(qf)
     cq, sq = qT.cos(), qT.sin()
     for k in range(0, B, CHUNK):
         m = min(CHUNK, B - k)
