@@ -98,6 +98,7 @@ def _link_np(modified: bool, ct: float, st: float, d: float, a: float, alpha: fl
 
 
 Transform = torch.Tensor | None
+Entries = tuple[tuple[Coef, ...], ...] | None  # a 3x4 block as floats or tensor names
 
 
 class Chain:
@@ -146,27 +147,25 @@ class Chain:
             self.revolute,
             *(tuple(fields[k]) for k in ("theta", "d", "a", "alpha", "offset")),
         )
-        self._base_entries: list[list[Coef]] | None = (
-            None if self.base_t is None else [[f"BT[{i}][{j}]" for j in range(4)] for i in range(3)]
-        )
-        self._tool_entries: list[list[Coef]] | None = None
+        # the generators' view of base and tool: 3x4 entries as tensor names or floats
+        self._base_entries: Entries = None
+        if self.base_t is not None:
+            self._base_entries = tuple(tuple(f"BT[{i}][{j}]" for j in range(4)) for i in range(3))
+        self._tool_entries: Entries = None
         if self.tool_t is not None:
-            self._tool_entries = [[f"TT[{i}][{j}]" for j in range(4)] for i in range(3)]
+            self._tool_entries = tuple(tuple(f"TT[{i}][{j}]" for j in range(4)) for i in range(3))
         elif self.tool_c is not None:
-            self._tool_entries = [[float(v) for v in row] for row in self.tool_c[:3]]
+            self._tool_entries = tuple(tuple(float(v) for v in row) for row in self.tool_c[:3])
         self.constant = not self.tensors and self.base_t is None and self.tool_t is None
         # a constant base without translation: O0 is zero, so lever arms from it are p itself
         self.base_at_origin = self.base_t is None and (
             self.base_c is None or not self.base_c[:3, 3].any()
         )
         # what generated code depends on: table floats, tensor names, tensor base/tool names
-        self.structure: tuple[object, ...] = (
-            *self.table,
-            _freeze(self._base_entries),
-            _freeze(self._tool_entries),
-        )
+        self.structure: tuple[object, ...] = (*self.table, self._base_entries, self._tool_entries)
         self._programs: dict[tuple[object, ...], SoAProgram] = {}
         self._scalar: dict[str, SoAProgram] = {}
+        self._saving: dict[bool, tuple[SoAProgram, SoAProgram]] = {}
         for all_frames in (False, True):  # generated eagerly: torch.compile can't trace exec
             self._program(all_frames)
         self._cache: dict[tuple[torch.dtype, torch.device], tuple[torch.Tensor, ...]] = {}
@@ -236,8 +235,8 @@ class Chain:
         return self.generated(
             "fk",
             generate,
-            base_entries=_freeze(self._base_entries),
-            tool_entries=_freeze(self._tool_entries),
+            base_entries=self._base_entries,
+            tool_entries=self._tool_entries,
             all_frames=all_frames,
         )
 
@@ -247,17 +246,21 @@ class Chain:
         Args:
             columns: The backward in whole (3, B) columns instead of (B,) rows.
         """
-        from ._soa_vjp import generate_fk_saving
+        pair = self._saving.get(columns)  # looked up twice per backward: kept apart
+        if pair is None:
+            from ._soa_vjp import generate_fk_saving
 
-        opts = {
-            "tool_entries": _freeze(self._tool_entries),
-            "base_at_origin": self.base_at_origin,
-            "columns": columns,
-        }
-        return (
-            self.generated("fk saving", generate_fk_saving, **opts, part="forward"),
-            self.generated("fk saving", generate_fk_saving, **opts, part="backward"),
-        )
+            opts = {
+                "tool_entries": self._tool_entries,
+                "base_at_origin": self.base_at_origin,
+                "columns": columns,
+            }
+            pair = (
+                self.generated("fk saving", generate_fk_saving, **opts, part="forward"),
+                self.generated("fk saving", generate_fk_saving, **opts, part="backward"),
+            )
+            self._saving[columns] = pair
+        return pair
 
     def vjp_program(self) -> SoAProgram:
         """The generated FK vector-Jacobian product (constant parameters; see _soa_vjp)."""
@@ -266,7 +269,7 @@ class Chain:
         return self.generated(
             "vjp",
             generate_vjp,
-            tool_entries=_freeze(self._tool_entries),
+            tool_entries=self._tool_entries,
             base_at_origin=self.base_at_origin,
         )
 
@@ -275,7 +278,7 @@ class Chain:
         from ._soa_res import generate_residual
 
         return self.generated(
-            "residual", generate_residual, tool_entries=_freeze(self._tool_entries), pose=pose
+            "residual", generate_residual, tool_entries=self._tool_entries, pose=pose
         )
 
     def scalar_program(self, part: str) -> SoAProgram:
@@ -285,7 +288,7 @@ class Chain:
             from ._soa_scalar import generate_scalar
 
             prog = self.generated(
-                "scalar", generate_scalar, tool_entries=_freeze(self._tool_entries), part=part
+                "scalar", generate_scalar, tool_entries=self._tool_entries, part=part
             )
             self._scalar[part] = prog
         return prog
@@ -497,10 +500,6 @@ def block_inputs(
     BTk = None if BT is None else BT[..., sl]
     TTk = TT if TT is None or TT.dim() == 2 else TT[..., sl]
     return Pk, BTk, TTk
-
-
-def _freeze(entries: list[list[Coef]] | None) -> tuple[tuple[Coef, ...], ...] | None:
-    return None if entries is None else tuple(tuple(row) for row in entries)
 
 
 def _flat(p: torch.Tensor, batch: torch.Size, B: int, like: torch.Tensor) -> torch.Tensor:
