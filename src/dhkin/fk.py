@@ -282,7 +282,10 @@ class Chain:
         )
 
     def scalar_program(self, part: str) -> SoAProgram:
-        """FK on Python floats, or one half of FK with its backward (see _soa_scalar)."""
+        """Program ``part`` of :func:`dhkin._soa_scalar.generate_scalar`, on Python floats.
+
+        The parts: FK, ``fk_all``, FK's two autograd halves, and the Jacobian.
+        """
         prog = self._scalar.get(part)  # looked up on every call at batch 1: kept apart
         if prog is None:
             from ._soa_scalar import generate_scalar
