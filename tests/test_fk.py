@@ -174,6 +174,30 @@ def test_one_configuration_under_tracers_and_transforms() -> None:
     torch.testing.assert_close(dp, robot.jacobian(q[0])[:3] @ v, atol=1e-12, rtol=0)
 
 
+@pytest.mark.parametrize("modified", [False, True])
+def test_torch_func_transforms(modified) -> None:
+    """torch.func.grad, jacrev and vmap (inner batches on the matrix path and on the generated
+    path) of fk, fk_all and jacobian equal the eager results; so does a gradient in the table
+    (a robot built inside the transform, with base and tool)."""
+    robot = mixed_robot(modified)
+    q = torch.rand(3, robot.n, dtype=torch.float64) * 2 - 1
+    qg = q.clone().requires_grad_()
+    robot.fk(qg).square().sum().backward()
+    g = torch.func.grad(lambda x: robot.fk(x).square().sum())(q)
+    torch.testing.assert_close(g, qg.grad, atol=1e-12, rtol=0)
+    J = torch.func.jacrev(lambda x: robot.fk(x)[:3, 3])(q[0])
+    torch.testing.assert_close(J, robot.jacobian(q[0])[:3], atol=1e-12, rtol=0)
+    for inner in (5, fkmod.SMALL_BATCH + 4):
+        qb = torch.rand(2, inner, robot.n, dtype=torch.float64)
+        for f in (robot.fk, robot.fk_all, robot.jacobian):
+            got = torch.vmap(lambda x, f=f: f(x, check=False))(qb)
+            torch.testing.assert_close(got, f(qb), atol=1e-12, rtol=0)
+    d = robot.d.clone().requires_grad_()
+    robot.replace(d=d).fk(q).sum().backward()
+    gd = torch.func.grad(lambda p: robot.replace(d=p).fk(q).sum())(robot.d.clone())
+    torch.testing.assert_close(gd, d.grad, atol=1e-12, rtol=0)
+
+
 def test_one_configuration_with_an_infinity_and_checks_off() -> None:
     """NaN and Inf with checks off give what the tensor paths give (at batch 1 and above),
     for a revolute and for a prismatic joint."""

@@ -28,6 +28,7 @@ __all__ = [
     "cos_sin_const",
     "emit_output",
     "generate",
+    "is_functorch_wrapped",
     "recurse",
     "tool_columns",
 ]
@@ -43,6 +44,11 @@ def cos_sin_const(angle: float) -> tuple[float, float]:
     c, s = math.cos(angle), math.sin(angle)
     return (0.0 if abs(c) < _SNAP else c), (0.0 if abs(s) < _SNAP else s)
 
+
+# functorch transforms (vmap, grad, jvp) wrap their tensors; if torch cannot say: assume wrapped
+is_functorch_wrapped: Callable[[torch.Tensor], bool] = getattr(
+    torch._C._functorch, "is_functorch_wrapped_tensor", lambda t: True
+)
 
 # Generated programs by table structure (floats and tensor names): robot.replace() with tensor
 # parameters (calibration, randomisation) yields the same code, which is then generated once.
@@ -253,9 +259,10 @@ def emit_output(g: _Gen, out_frames: Sequence[Sequence[Col]]) -> None:
     """Write frames' columns into ``out`` (B, F, 4, 4), allocated if None.
 
     Without grad, each frame's four (3, B) columns are stacked straight into the frame's top
-    block, seen as (3, B, 4): one pass that transposes while it writes. Stacking first and
-    copying the transposed stack (what autograd and torch.compile need: ``out=`` is not
-    differentiable) reads and writes everything twice.
+    block, seen as (3, B, 4): one pass that transposes while it writes. Under autograd,
+    torch.compile or a functorch transform (vmap, grad), where ``out=`` and writes into a
+    fresh tensor are not allowed, the output is built functionally: the transposed stack of
+    the columns, concatenated with the bottom rows.
     """
     F = len(out_frames)
     names: list[str] = []
@@ -263,22 +270,23 @@ def emit_output(g: _Gen, out_frames: Sequence[Sequence[Col]]) -> None:
         for t, s in fr:
             names.append(t if s == 1.0 else g.let(f"{t} * {s!r}"))
     cols = [f"{v}.expand(3, B)" for v in names]
-    grad = " or ".join(sorted({f"{v}.requires_grad" for v in names}))
-    g.lines.append(
-        f"    if out is None:\n"
-        f"        out = torch.empty((B, {F}, 4, 4), dtype=ZERO.dtype, device=ZERO.device)"
-    )
-    g.lines.append("    out[:, :, 3, :] = BOTTOM")
+    distinct = sorted(set(names))
+    grad = " or ".join(f"{v}.requires_grad" for v in distinct)
+    wrapped = " or ".join(f"WRAPPED({v})" for v in distinct)
     direct = "\n".join(
         f"        torch.stack(({', '.join(cols[4 * f : 4 * f + 4])},), dim=2, "
         f"out=out[:, {f}, :3, :].permute(1, 0, 2))"
         for f in range(F)
     )
     g.lines.append(
-        f"    if torch.compiler.is_compiling() or (torch.is_grad_enabled() and ({grad})):\n"
+        f"    if out is None and (torch.compiler.is_compiling() or {wrapped} or "
+        f"(torch.is_grad_enabled() and ({grad}))):\n"
         f"        top = torch.stack(({', '.join(cols)},)).view({F}, 4, 3, B).permute(3, 0, 2, 1)\n"
-        f"        out[:, :, :3, :].copy_(top)\n"
-        f"    else:\n{direct}"
+        f"        out = torch.cat((top, BOTTOM.expand(B, {F}, 1, 4)), dim=2)\n"
+        f"    else:\n"
+        f"        if out is None:\n"
+        f"            out = torch.empty((B, {F}, 4, 4), dtype=ZERO.dtype, device=ZERO.device)\n"
+        f"        out[:, :, 3, :] = BOTTOM\n{direct}"
     )
 
 
@@ -349,7 +357,11 @@ def build(
     if "CQ[" in body or "CQ[" in ret:
         head += "    CQ, SQ = (qT.cos(), qT.sin()) if CS is None else CS\n"
     src = f"def {signature}:\n{head}{body}\n{ret}\n"
-    scope: dict[str, object] = {"torch": torch, **(namespace or {})}
+    scope: dict[str, object] = {
+        "torch": torch,
+        "WRAPPED": is_functorch_wrapped,
+        **(namespace or {}),
+    }
     exec(compile(src, f"<dhkin {label}>", "exec"), scope)
     name = signature.split("(", 1)[0]
     return SoAProgram(fn=cast("Callable[..., torch.Tensor]", scope[name]), source=src)

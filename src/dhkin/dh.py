@@ -15,6 +15,7 @@ import torch
 
 from ._checks import as_float_tensor, check_finite, check_last_dims
 from ._fk_autograd import fk_closed_form_grad
+from ._soa import is_functorch_wrapped
 from .errors import InputShapeError, InputValueError, RobotTableError
 from .fk import Chain
 from .links import Link, Param, Prismatic, Revolute
@@ -296,7 +297,7 @@ class DHRobot:
             return chain.fk_scalar(qc, check=check)
         if check and not scalar:
             check_finite(qc, "q")
-        if grad and chain.constant:
+        if grad and chain.constant and not is_functorch_wrapped(qc):  # (torch.func: plain ops)
             return fk_closed_form_grad(self, qc, check=check and scalar)
         return chain.frames(qc, all_frames=False)
 

@@ -25,7 +25,7 @@ import torch
 from torch.autograd import forward_ad
 
 from ._checks import check_finite_floats, is_compiling
-from ._soa import Coef, SoAProgram, Table, cached, cos_sin_const, generate
+from ._soa import Coef, SoAProgram, Table, cached, cos_sin_const, generate, is_functorch_wrapped
 from .links import Link, Param
 
 __all__ = ["Chain", "block_inputs", "dh_modified", "dh_standard", "joint_rows"]
@@ -34,10 +34,6 @@ SMALL_BATCH = 16  # at most this many configurations take the matrix path
 CHUNK = 16384  # configurations per cache-sized block of the no-grad path
 
 _NP_DTYPES = {torch.float32: np.float32, torch.float64: np.float64}  # FK on Python floats
-# functorch transforms (vmap, grad, jvp) wrap their tensors; unknown: assume wrapped
-_wrapped: Callable[[torch.Tensor], bool] = getattr(
-    torch._C._functorch, "is_functorch_wrapped_tensor", lambda t: True
-)
 
 
 def dh_standard(
@@ -126,6 +122,8 @@ class Chain:
             if T.requires_grad or T.dim() > 2:
                 return T, None
             Td = T.detach().to(device="cpu", dtype=torch.float64)
+            if is_functorch_wrapped(Td):  # built inside a torch.func transform: keep a tensor
+                return T, None
             return None, (None if bool(torch.equal(Td, eye)) else Td.numpy().copy())
 
         self.base_t, self.base_c = const(base)
@@ -310,7 +308,7 @@ class Chain:
             and not is_compiling()
             and not torch.jit.is_tracing()
             and getattr(forward_ad, "_current_level", 0) < 0  # no dual level: no tangents
-            and not _wrapped(q)
+            and not is_functorch_wrapped(q)
         )
 
     def run_scalar(
@@ -392,7 +390,7 @@ class Chain:
         grad = torch.is_grad_enabled() and (
             qf.requires_grad or bool(P) or BT is not None or TT is not None
         )
-        if B <= CHUNK or grad or is_compiling():
+        if B <= CHUNK or grad or is_compiling() or is_functorch_wrapped(qf):
             return fn(joint_rows(qf), P, BT, TT, consts, B).reshape(shape)
         # Inference on a large batch: chunks that stay in cache, written into one output.
         # Every temporary is a chunk's: batch-sized ones (q transposed, its cos and sin) would
