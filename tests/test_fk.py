@@ -192,6 +192,10 @@ def test_torch_func_transforms(modified) -> None:
         for f in (robot.fk, robot.fk_all, robot.jacobian):
             got = torch.vmap(lambda x, f=f: f(x, check=False))(qb)
             torch.testing.assert_close(got, f(qb), atol=1e-12, rtol=0)
+    bad = torch.rand(2, 5, robot.n, dtype=torch.float64)
+    bad[1, 3, 0] = math.nan
+    with pytest.raises(dhkin.DHKinError, match="q: expected finite"):  # checked under vmap
+        torch.vmap(robot.fk)(bad)
     d = robot.d.clone().requires_grad_()
     robot.replace(d=d).fk(q).sum().backward()
     gd = torch.func.grad(lambda p: robot.replace(d=p).fk(q).sum())(robot.d.clone())

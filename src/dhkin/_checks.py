@@ -1,11 +1,13 @@
 """Input validation shared by the public functions.
 
-Value checks (NaN, Inf) are skipped under ``torch.compile`` and when ``check=False``.
+Value checks (NaN, Inf) are skipped under ``torch.compile`` and when ``check=False``; under
+torch.func transforms they check the values underneath the transform's wrapping.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 import torch
@@ -19,6 +21,15 @@ def is_compiling() -> bool:
         return bool(torch.compiler.is_compiling())
     except AttributeError:  # pragma: no cover - very old torch
         return False
+
+
+# functorch transforms (vmap, grad, jvp) wrap their tensors; if torch cannot say: assume wrapped
+is_functorch_wrapped: Callable[[torch.Tensor], bool] = getattr(
+    torch._C._functorch, "is_functorch_wrapped_tensor", lambda t: True
+)
+_unwrap: Callable[[torch.Tensor], torch.Tensor] | None = getattr(
+    torch._C._functorch, "get_unwrapped", None
+)
 
 
 def as_float_tensor(
@@ -68,7 +79,12 @@ def check_finite(t: torch.Tensor, name: str) -> None:
         return
     if t.numel() == 0:
         return
-    lo, hi = torch.aminmax(t.detach())  # one pass; NaN propagates into both
+    x = t.detach()
+    while is_functorch_wrapped(x):  # under vmap or grad: the values underneath
+        if _unwrap is None:  # pragma: no cover - a torch without the unwrapping hook
+            return
+        x = _unwrap(x)
+    lo, hi = torch.aminmax(x)  # one pass; NaN propagates into both
     check_finite_floats([lo.item(), hi.item()], name)
 
 

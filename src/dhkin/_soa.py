@@ -19,6 +19,8 @@ from typing import NamedTuple, cast
 
 import torch
 
+from ._checks import is_functorch_wrapped
+
 __all__ = [
     "FK_PROLOGUE",
     "SoAProgram",
@@ -28,7 +30,6 @@ __all__ = [
     "cos_sin_const",
     "emit_output",
     "generate",
-    "is_functorch_wrapped",
     "recurse",
     "tool_columns",
 ]
@@ -44,11 +45,6 @@ def cos_sin_const(angle: float) -> tuple[float, float]:
     c, s = math.cos(angle), math.sin(angle)
     return (0.0 if abs(c) < _SNAP else c), (0.0 if abs(s) < _SNAP else s)
 
-
-# functorch transforms (vmap, grad, jvp) wrap their tensors; if torch cannot say: assume wrapped
-is_functorch_wrapped: Callable[[torch.Tensor], bool] = getattr(
-    torch._C._functorch, "is_functorch_wrapped_tensor", lambda t: True
-)
 
 # Generated programs by table structure (floats and tensor names): robot.replace() with tensor
 # parameters (calibration, randomisation) yields the same code, which is then generated once.

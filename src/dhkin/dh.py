@@ -13,9 +13,8 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 import torch
 
-from ._checks import as_float_tensor, check_finite, check_last_dims
+from ._checks import as_float_tensor, check_finite, check_last_dims, is_functorch_wrapped
 from ._fk_autograd import fk_closed_form_grad
-from ._soa import is_functorch_wrapped
 from .errors import InputShapeError, InputValueError, RobotTableError
 from .fk import Chain
 from .links import Link, Param, Prismatic, Revolute

@@ -24,8 +24,8 @@ import numpy as np
 import torch
 from torch.autograd import forward_ad
 
-from ._checks import check_finite_floats, is_compiling
-from ._soa import Coef, SoAProgram, Table, cached, cos_sin_const, generate, is_functorch_wrapped
+from ._checks import check_finite_floats, is_compiling, is_functorch_wrapped
+from ._soa import Coef, SoAProgram, Table, cached, cos_sin_const, generate
 from .links import Link, Param
 
 __all__ = ["Chain", "block_inputs", "dh_modified", "dh_standard", "joint_rows"]
