@@ -202,6 +202,45 @@ def test_torch_func_transforms(modified) -> None:
     torch.testing.assert_close(gd, d.grad, atol=1e-12, rtol=0)
 
 
+def test_torch_func_edges() -> None:
+    """A transform running while q itself is a plain leaf; chunked inner batches under vmap;
+    vmap over the tool; plain forward-mode AD above the matrix path."""
+    robot = mixed_robot(False)
+    n = robot.n
+    for B in (1, fkmod.SMALL_BATCH + 4):
+        qg = torch.rand(B, n, dtype=torch.float64, requires_grad=True)
+        got = torch.func.grad(lambda x, qg=qg: robot.fk(qg).sum() * x)(torch.tensor(2.0).double())
+        torch.testing.assert_close(got, robot.fk(qg.detach()).sum(), atol=1e-12, rtol=0)
+    big = torch.rand(fkmod.CHUNK + 3, n, dtype=torch.float64)
+    with torch.no_grad():
+        J = torch.vmap(lambda x: robot.jacobian(x, check=False))(big.unsqueeze(0))
+        torch.testing.assert_close(J[0], robot.jacobian(big), atol=1e-12, rtol=0)
+        ds = robot.d + 0.01 * torch.rand(2, n, dtype=torch.float64)
+        T = torch.vmap(lambda d: robot.replace(d=d).fk(big))(ds)
+        torch.testing.assert_close(T[1], robot.replace(d=ds[1]).fk(big), atol=1e-12, rtol=0)
+    tools = torch.stack([robot.tool, robot.tool @ robot.base])
+    q = torch.rand(3, n, dtype=torch.float64)
+    T = torch.vmap(lambda tool: robot.replace(tool=tool).fk(q))(tools)
+    torch.testing.assert_close(T[1], robot.replace(tool=tools[1]).fk(q), atol=1e-12, rtol=0)
+    qb = torch.rand(fkmod.SMALL_BATCH + 4, n, dtype=torch.float64)
+    v = torch.rand(fkmod.SMALL_BATCH + 4, n, dtype=torch.float64)
+    with forward_ad.dual_level():
+        dp = forward_ad.unpack_dual(robot.fk(forward_ad.make_dual(qb, v))).tangent[:, :3, 3]
+    want = (robot.jacobian(qb)[:, :3] @ v.unsqueeze(-1)).squeeze(-1)
+    torch.testing.assert_close(dp, want, atol=1e-12, rtol=0)
+
+
+@pytest.mark.parametrize("B", [1, fkmod.SMALL_BATCH + 4])
+def test_torch_compile_fullgraph_with_grad(B) -> None:
+    """A compiled loss of fk with grad traces in one graph (eager backend: quick)."""
+    robot = seed_puma()
+    f = torch.compile(lambda x: robot.fk(x).square().sum(), fullgraph=True, backend="eager")
+    q = torch.rand(B, 6, dtype=torch.float64, requires_grad=True)
+    (g,) = torch.autograd.grad(f(q), q)
+    (want,) = torch.autograd.grad(robot.fk(q).square().sum(), q)
+    torch.testing.assert_close(g, want, atol=1e-12, rtol=0)
+
+
 def test_one_configuration_with_an_infinity_and_checks_off() -> None:
     """NaN and Inf with checks off give what the tensor paths give (at batch 1 and above),
     for a revolute and for a prismatic joint."""

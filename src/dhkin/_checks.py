@@ -11,6 +11,7 @@ from collections.abc import Callable
 
 import numpy as np
 import torch
+from torch.autograd import forward_ad
 
 from .errors import InputDTypeError, InputShapeError, InputValueError
 
@@ -23,13 +24,37 @@ def is_compiling() -> bool:
         return False
 
 
-# functorch transforms (vmap, grad, jvp) wrap their tensors; if torch cannot say: assume wrapped
+# functorch transforms (vmap, grad, jvp) wrap their tensors
 is_functorch_wrapped: Callable[[torch.Tensor], bool] = getattr(
-    torch._C._functorch, "is_functorch_wrapped_tensor", lambda t: True
+    torch._C._functorch, "is_functorch_wrapped_tensor", lambda t: False
 )
-_unwrap: Callable[[torch.Tensor], torch.Tensor] | None = getattr(
-    torch._C._functorch, "get_unwrapped", None
+_unwrap: Callable[[torch.Tensor], torch.Tensor] = getattr(
+    torch._C._functorch, "get_unwrapped", lambda t: t
 )
+# a torch.func transform is running; if torch cannot say, assume one is (the plain tensor
+# paths work everywhere)
+_transforms_active: Callable[[], bool] = getattr(
+    torch._C, "_are_functorch_transforms_active", lambda: True
+)
+
+
+def recording() -> bool:
+    """Whether something other than reverse-mode autograd records tensor operations.
+
+    True under a torch.func transform (vmap, grad, jvp, ...) and inside a forward-mode AD
+    dual level (``torch.autograd.forward_ad``). Python floats, ``out=`` and in-place writes
+    into fresh tensors would escape them, so the paths that use those are skipped. Not
+    traceable by torch.compile: callers test :func:`is_compiling` first.
+    """
+    return _transforms_active() or getattr(forward_ad, "_current_level", 0) >= 0
+
+
+def unwrapped(t: torch.Tensor) -> torch.Tensor:
+    """The values under a torch.func transform's wrapping (vmap: the whole batch), detached."""
+    x = t.detach()
+    while is_functorch_wrapped(x):
+        x = _unwrap(x)
+    return x
 
 
 def as_float_tensor(
@@ -79,12 +104,7 @@ def check_finite(t: torch.Tensor, name: str) -> None:
         return
     if t.numel() == 0:
         return
-    x = t.detach()
-    while is_functorch_wrapped(x):  # under vmap or grad: the values underneath
-        if _unwrap is None:  # pragma: no cover - a torch without the unwrapping hook
-            return
-        x = _unwrap(x)
-    lo, hi = torch.aminmax(x)  # one pass; NaN propagates into both
+    lo, hi = torch.aminmax(unwrapped(t))  # one pass; NaN propagates into both (vmap: all)
     check_finite_floats([lo.item(), hi.item()], name)
 
 

@@ -19,7 +19,7 @@ from typing import NamedTuple, cast
 
 import torch
 
-from ._checks import is_functorch_wrapped
+from ._checks import recording
 
 __all__ = [
     "FK_PROLOGUE",
@@ -256,9 +256,9 @@ def emit_output(g: _Gen, out_frames: Sequence[Sequence[Col]]) -> None:
 
     Without grad, each frame's four (3, B) columns are stacked straight into the frame's top
     block, seen as (3, B, 4): one pass that transposes while it writes. Under autograd,
-    torch.compile or a functorch transform (vmap, grad), where ``out=`` and writes into a
-    fresh tensor are not allowed, the output is built functionally: the transposed stack of
-    the columns, concatenated with the bottom rows.
+    torch.compile, a torch.func transform or forward-mode AD (:func:`dhkin._checks.recording`),
+    where ``out=`` and writes into a fresh tensor are not allowed, the output is built
+    functionally: the transposed stack of the columns, concatenated with the bottom rows.
     """
     F = len(out_frames)
     names: list[str] = []
@@ -268,14 +268,13 @@ def emit_output(g: _Gen, out_frames: Sequence[Sequence[Col]]) -> None:
     cols = [f"{v}.expand(3, B)" for v in names]
     distinct = sorted(set(names))
     grad = " or ".join(f"{v}.requires_grad" for v in distinct)
-    wrapped = " or ".join(f"WRAPPED({v})" for v in distinct)
     direct = "\n".join(
         f"        torch.stack(({', '.join(cols[4 * f : 4 * f + 4])},), dim=2, "
         f"out=out[:, {f}, :3, :].permute(1, 0, 2))"
         for f in range(F)
     )
     g.lines.append(
-        f"    if out is None and (torch.compiler.is_compiling() or {wrapped} or "
+        f"    if out is None and (torch.compiler.is_compiling() or RECORDING() or "
         f"(torch.is_grad_enabled() and ({grad}))):\n"
         f"        top = torch.stack(({', '.join(cols)},)).view({F}, 4, 3, B).permute(3, 0, 2, 1)\n"
         f"        out = torch.cat((top, BOTTOM.expand(B, {F}, 1, 4)), dim=2)\n"
@@ -355,7 +354,7 @@ def build(
     src = f"def {signature}:\n{head}{body}\n{ret}\n"
     scope: dict[str, object] = {
         "torch": torch,
-        "WRAPPED": is_functorch_wrapped,
+        "RECORDING": recording,
         **(namespace or {}),
     }
     exec(compile(src, f"<dhkin {label}>", "exec"), scope)

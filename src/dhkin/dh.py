@@ -13,7 +13,14 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 import torch
 
-from ._checks import as_float_tensor, check_finite, check_last_dims, is_functorch_wrapped
+from ._checks import (
+    as_float_tensor,
+    check_finite,
+    check_last_dims,
+    is_compiling,
+    recording,
+    unwrapped,
+)
 from ._fk_autograd import fk_closed_form_grad
 from .errors import InputShapeError, InputValueError, RobotTableError
 from .fk import Chain
@@ -40,13 +47,14 @@ def _as_transform(T: object, name: str) -> torch.Tensor | None:
     check_last_dims(t, name, (4, 4), "homogeneous transform")
     if t.requires_grad:  # only the top 3x4 block enters FK; perturbations (gradcheck) are fine
         return t
-    bottom = t[..., 3, :]
+    v = unwrapped(t)  # under vmap: every transform of the batch
+    bottom = v[..., 3, :]
     expect = torch.tensor([0.0, 0.0, 0.0, 1.0], dtype=t.dtype, device=t.device)
     if not bool(torch.allclose(bottom, expect.expand_as(bottom), atol=1e-9)):
         raise RobotTableError(
             f"{name}: expected a homogeneous transform with last row [0, 0, 0, 1]"
         )
-    R = t[..., :3, :3].double()
+    R = v[..., :3, :3].double()
     eye = torch.eye(3, dtype=torch.float64, device=t.device)
     tol = 1e-6 if t.dtype == torch.float64 else 1e-4
     orthonormal = torch.allclose(R.transpose(-1, -2) @ R, eye.expand_as(R), atol=tol)
@@ -296,7 +304,8 @@ class DHRobot:
             return chain.fk_scalar(qc, check=check)
         if check and not scalar:
             check_finite(qc, "q")
-        if grad and chain.constant and not is_functorch_wrapped(qc):  # (torch.func: plain ops)
+        # the closed-form backward, except under torch.func / forward AD (plain ops there)
+        if grad and chain.constant and (is_compiling() or not recording()):
             return fk_closed_form_grad(self, qc, check=check and scalar)
         return chain.frames(qc, all_frames=False)
 

@@ -22,9 +22,8 @@ from typing import cast
 
 import numpy as np
 import torch
-from torch.autograd import forward_ad
 
-from ._checks import check_finite_floats, is_compiling, is_functorch_wrapped
+from ._checks import check_finite_floats, is_compiling, recording
 from ._soa import Coef, SoAProgram, Table, cached, cos_sin_const, generate
 from .links import Link, Param
 
@@ -121,9 +120,9 @@ class Chain:
                 return None, None
             if T.requires_grad or T.dim() > 2:
                 return T, None
-            Td = T.detach().to(device="cpu", dtype=torch.float64)
-            if is_functorch_wrapped(Td):  # built inside a torch.func transform: keep a tensor
+            if not is_compiling() and recording():  # built inside a transform: keep a tensor
                 return T, None
+            Td = T.detach().to(device="cpu", dtype=torch.float64)
             return None, (None if bool(torch.equal(Td, eye)) else Td.numpy().copy())
 
         self.base_t, self.base_c = const(base)
@@ -307,8 +306,7 @@ class Chain:
             and q.dtype in _NP_DTYPES
             and not is_compiling()
             and not torch.jit.is_tracing()
-            and getattr(forward_ad, "_current_level", 0) < 0  # no dual level: no tangents
-            and not is_functorch_wrapped(q)
+            and not recording()
         )
 
     def run_scalar(
@@ -390,7 +388,7 @@ class Chain:
         grad = torch.is_grad_enabled() and (
             qf.requires_grad or bool(P) or BT is not None or TT is not None
         )
-        if B <= CHUNK or grad or is_compiling() or is_functorch_wrapped(qf):
+        if B <= CHUNK or grad or is_compiling() or recording():  # (chunks write in place)
             return fn(joint_rows(qf), P, BT, TT, consts, B).reshape(shape)
         # Inference on a large batch: chunks that stay in cache, written into one output.
         # Every temporary is a chunk's: batch-sized ones (q transposed, its cos and sin) would

@@ -34,7 +34,7 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 import torch
 
-from ._checks import check_finite, is_compiling
+from ._checks import check_finite, is_compiling, recording
 from ._soa import SoAProgram, cached
 from ._soa_jac import generate_jacobian
 from .errors import InputValueError
@@ -178,7 +178,7 @@ def jacobian(
     grad = torch.is_grad_enabled() and any(
         t is not None and t.requires_grad for t in (qf, *P, BT, TT)
     )
-    if B <= CHUNK or grad or is_compiling():
+    if B <= CHUNK or grad or is_compiling() or recording():  # (chunks write in place)
         return fn(joint_rows(qf), P, BT, TT, consts, B).reshape(shape)
     # Inference on a large batch: chunks that stay in cache, written into one output. The
     # transcendental kernels run once on the whole batch: torch parallelises them even when
