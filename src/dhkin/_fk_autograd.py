@@ -39,10 +39,12 @@ COLUMNS_UP_TO = 1024
 
 class _FK(torch.autograd.Function):
     @staticmethod
-    def forward(ctx: Any, q: torch.Tensor, robot: DHRobot, check: bool) -> torch.Tensor:
+    def forward(
+        ctx: Any, q: torch.Tensor, robot: DHRobot, scalar: bool, check: bool
+    ) -> torch.Tensor:
         # (autograd runs forward without grad)
         chain = robot._chain
-        T = _forward_floats(ctx, chain, q, check) if chain.takes_scalar(q) else None
+        T = _forward_floats(ctx, chain, q, check) if scalar else None
         kept: tuple[torch.Tensor, ...] = ()
         if T is None:
             T, kept = _forward_tensors(ctx, chain, q)
@@ -51,7 +53,7 @@ class _FK(torch.autograd.Function):
         return T
 
     @staticmethod
-    def backward(ctx: Any, G: torch.Tensor) -> tuple[torch.Tensor, None, None]:
+    def backward(ctx: Any, G: torch.Tensor) -> tuple[torch.Tensor, None, None, None]:
         q, T, *kept = ctx.saved_tensors
         robot = ctx.robot
         chain = robot._chain
@@ -65,19 +67,24 @@ class _FK(torch.autograd.Function):
 
             J = jacobian(robot, q, check=False)  # (..., 6, n)
             g = torch.cat((G[..., :3, 3], w), dim=-1)  # (..., 6)
-            return (J * g.unsqueeze(-1)).sum(dim=-2), None, None
+            return (J * g.unsqueeze(-1)).sum(dim=-2), None, None, None
         if ctx.route == "scalar":
             grad = chain.scalar_program("backward").fn(ctx.floats, ctx.pose, G.reshape(16).tolist())
-            return from_floats(grad, q, q.shape), None, None
+            return from_floats(grad, q, q.shape), None, None, None
         if ctx.route == "frames":
             (frames,) = kept
             Tb = T.reshape(B, 4, 4)
-            return _vjp_frames(chain, frames, Tb, G.reshape(B, 4, 4)).reshape(q.shape), None, None
+            return (
+                _vjp_frames(chain, frames, Tb, G.reshape(B, 4, 4)).reshape(q.shape),
+                None,
+                None,
+                None,
+            )
         if ctx.route == "saved":
             _, bwd = chain.saving_programs(ctx.columns)
             G2 = G.reshape(B, 16)
             grad = bwd.fn(tuple(kept), chain._consts(q)[:6], B, G2 if ctx.columns else _rows(G2))
-            return grad.reshape(q.shape), None, None
+            return grad.reshape(q.shape), None, None, None
         # the generated VJP, chunk by chunk: no (B, 6, n) Jacobian, G's rows made contiguous
         fn = chain.vjp_program().fn
         G2 = G.reshape(B, 16)
@@ -89,7 +96,7 @@ class _FK(torch.autograd.Function):
             sl = slice(k, min(B, k + CHUNK))
             m = sl.stop - k
             fn(qT[:, sl], [], None, None, consts, m, _rows(G2[sl]), (C[:, sl], S[:, sl]), out[sl])
-        return out.reshape(q.shape), None, None
+        return out.reshape(q.shape), None, None, None
 
 
 def _forward_floats(ctx: Any, chain: Chain, q: torch.Tensor, check: bool) -> torch.Tensor | None:
@@ -163,17 +170,20 @@ def _vjp_frames(
     return grad
 
 
-def fk_closed_form_grad(robot: DHRobot, q: torch.Tensor, *, check: bool = False) -> torch.Tensor:
+def fk_closed_form_grad(
+    robot: DHRobot, q: torch.Tensor, *, scalar: bool = False, check: bool = False
+) -> torch.Tensor:
     """Tool pose ``robot.fk(q)`` whose gradient in q comes from the geometric Jacobian.
 
     Args:
         robot: A robot whose parameters, base and tool are constants.
         q: Joint values, (..., n), requiring grad.
-        check: Check a single CPU configuration for NaN and Inf (the caller checks others).
+        scalar: q is one configuration for Python floats (``Chain.takes_scalar``).
+        check: With ``scalar``, check q's floats for NaN and Inf (the caller checks others).
 
     Returns:
         (..., 4, 4) tool poses.
     """
-    out = _FK.apply(q, robot, check)
+    out = _FK.apply(q, robot, scalar, check)
     assert isinstance(out, torch.Tensor)
     return out

@@ -298,15 +298,15 @@ class DHRobot:
         """
         chain = self._chain
         qc = self._check_q(q, check=False)
-        grad = qc.requires_grad and torch.is_grad_enabled()
-        scalar = chain.takes_scalar(qc)  # one configuration: FK on Python floats, checked there
-        if scalar and not grad:
-            return chain.fk_scalar(qc, check=check)
+        if not (qc.requires_grad and torch.is_grad_enabled()):
+            T = chain.floats_or_check("fk", qc, (*qc.shape[:-1], 4, 4), check=check)
+            return chain.frames(qc, all_frames=False) if T is None else T
+        scalar = chain.takes_scalar(qc)  # one configuration: checked on its floats
         if check and not scalar:
             check_finite(qc, "q")
         # the closed-form backward, except under torch.func / forward AD (plain ops there)
-        if grad and chain.constant and (is_compiling() or not recording()):
-            return fk_closed_form_grad(self, qc, check=check and scalar)
+        if chain.constant and (is_compiling() or not recording()):
+            return fk_closed_form_grad(self, qc, scalar=scalar, check=check)
         return chain.frames(qc, all_frames=False)
 
     def fk_all(self, q: torch.Tensor, *, check: bool = True) -> torch.Tensor:
@@ -323,14 +323,9 @@ class DHRobot:
         """
         chain = self._chain
         qc = self._check_q(q, check=False)
-        if chain.takes_scalar(qc) and not (qc.requires_grad and torch.is_grad_enabled()):
-            shape = (*qc.shape[:-1], self.n + 1, 4, 4)  # one configuration: Python floats
-            frames = chain.run_scalar("fk all", qc, shape, check=check)
-            if frames is not None:
-                return frames
-        elif check:
-            check_finite(qc, "q")
-        return chain.frames(qc, all_frames=True)
+        shape = (*qc.shape[:-1], self.n + 1, 4, 4)
+        frames = chain.floats_or_check("fk all", qc, shape, check=check)
+        return chain.frames(qc, all_frames=True) if frames is None else frames
 
     def jacobian(
         self, q: torch.Tensor, *, frame: Literal["base", "tool"] = "base", check: bool = True

@@ -23,7 +23,7 @@ from typing import cast
 import numpy as np
 import torch
 
-from ._checks import check_finite_floats, is_compiling, recording
+from ._checks import check_finite, check_finite_floats, is_compiling, recording
 from ._soa import Coef, SoAProgram, Table, cached, cos_sin_const, generate
 from .links import Link, Param
 
@@ -324,10 +324,20 @@ class Chain:
         values = cast("list[float]", self.scalar_program(part).fn(v, self.base_floats))
         return from_floats(values, q, shape)
 
-    def fk_scalar(self, q: torch.Tensor, *, check: bool) -> torch.Tensor:
-        """Tool pose (..., 4, 4) of one configuration q (..., n), computed on Python floats."""
-        T = self.run_scalar("fk", q, (*q.shape[:-1], 4, 4), check=check)
-        return self.frames(q, all_frames=False) if T is None else T
+    def floats_or_check(
+        self, part: str, q: torch.Tensor, shape: tuple[int, ...], *, check: bool
+    ) -> torch.Tensor | None:
+        """``part`` of :meth:`scalar_program` where Python floats apply, else None.
+
+        They apply to one configuration (:meth:`takes_scalar`) whose result needs no graph.
+        Where they do not, q is checked for NaN and Inf here (if ``check``), and the caller takes
+        the tensor path.
+        """
+        if self.takes_scalar(q) and not (q.requires_grad and torch.is_grad_enabled()):
+            return self.run_scalar(part, q, shape, check=check)
+        if check:
+            check_finite(q, "q")
+        return None
 
     def param_batch_shape(self) -> torch.Size:
         """Broadcast batch shape of the tensor parameters (transforms without matrix dims)."""

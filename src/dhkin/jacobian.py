@@ -34,7 +34,7 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 import torch
 
-from ._checks import check_finite, is_compiling, recording
+from ._checks import is_compiling, recording
 from ._soa import SoAProgram, cached
 from ._soa_jac import generate_jacobian
 from .errors import InputValueError
@@ -153,13 +153,10 @@ def jacobian(
     q = robot._check_q(q, check=False)
     chain = robot._chain
     n = chain.n
-    if chain.takes_scalar(q) and not (q.requires_grad and torch.is_grad_enabled()):
-        part = "jacobian tool" if tool_frame else "jacobian"  # one configuration: floats
-        J = chain.run_scalar(part, q, (*q.shape[:-1], 6, n), check=check)
-        if J is not None:
-            return J
-    elif check:
-        check_finite(q, "q")
+    part = "jacobian tool" if tool_frame else "jacobian"
+    J = chain.floats_or_check(part, q, (*q.shape[:-1], 6, n), check=check)
+    if J is not None:  # one configuration, on Python floats
+        return J
     if chain.constant:
         batch = q.shape[:-1]
         B = math.prod(batch)
