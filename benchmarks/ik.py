@@ -34,7 +34,7 @@ import numpy as np
 import torch
 
 import dhkin
-from dhkin.ik.numeric import solve
+from dhkin.ik._solve import solve
 
 warnings.filterwarnings("ignore")
 
@@ -74,7 +74,7 @@ def run_dhkin(robot: dhkin.DHRobot, T: torch.Tensor, repeats: int) -> tuple[floa
 
 def run_analytic(robot: dhkin.DHRobot, T: torch.Tensor, repeats: int) -> tuple[float, float] | None:
     try:
-        from dhkin.ik.analytic import analytic
+        from dhkin.ik._analytic import analytic
     except ImportError:
         return None
     sec, sols = timed(lambda: analytic(robot, T), repeats)

@@ -26,7 +26,7 @@ from collections.abc import Callable
 import torch
 
 import dhkin
-from dhkin.ik.analytic import analytic
+from dhkin.ik._analytic import analytic
 
 warnings.filterwarnings("ignore")
 

@@ -24,7 +24,7 @@ from hypothesis import strategies as st
 import dhkin
 from dhkin.errors import InputDTypeError, InputShapeError, InputValueError, NoClosedFormError
 from dhkin.ik._puma import PUMA_BRANCHES
-from dhkin.ik.analytic import _wrap, analytic, closed_form_family
+from dhkin.ik._analytic import _wrap, analytic, closed_form_family
 
 PI = math.pi
 DEG = PI / 180.0
@@ -494,7 +494,7 @@ def test_batch_shapes(shape: tuple[int, ...], dtype: torch.dtype) -> None:
 
 
 def test_large_batch_blocks_equal_small(monkeypatch: pytest.MonkeyPatch) -> None:
-    mod = importlib.import_module("dhkin.ik.analytic")  # the module, not the function
+    mod = importlib.import_module("dhkin.ik._analytic")  # the module, not the function
 
     robot = puma560_corke()
     gen = torch.Generator().manual_seed(11)
@@ -593,7 +593,7 @@ def test_no_closed_form_and_input_errors() -> None:
 @pytest.mark.parametrize("pose", [True, False])
 def test_fused_residual_check_equals_fk_check(pose) -> None:
     """The generated FK residual test that validates branches decides as robot.fk does."""
-    from dhkin.ik.analytic import _fk_ok, _thresholds
+    from dhkin.ik._analytic import _fk_ok, _thresholds
 
     robot = dhkin.load_robot("puma560_corke").replace(
         tool=torch.tensor(
@@ -624,7 +624,7 @@ def test_fused_residual_check_of_joints_with_fewer_values(name) -> None:
     """Joints given at their distinct values per branch (q1 per shoulder, q2 and q3 per
     shoulder and elbow, the wrist per branch), broadcast inside the fused check, decide as
     robot.fk of the expanded (8, B) configurations does."""
-    from dhkin.ik.analytic import _fk_ok, _thresholds
+    from dhkin.ik._analytic import _fk_ok, _thresholds
 
     robot = dhkin.load_robot(name)
     g = torch.Generator().manual_seed(3)
@@ -648,7 +648,7 @@ def test_fused_residual_check_of_joints_with_fewer_values(name) -> None:
 
 def test_fused_residual_check_with_a_constant_tool_point() -> None:
     """A tool point on the only joint's axis is a constant column; it broadcasts."""
-    from dhkin.ik.analytic import _fk_ok
+    from dhkin.ik._analytic import _fk_ok
 
     tool = torch.eye(4, dtype=torch.float64)
     tool[2, 3] = 0.1

@@ -8,7 +8,7 @@ import torch
 
 import dhkin
 from dhkin.errors import InputShapeError, InputValueError
-from dhkin.ik.gradient import gradient, losses
+from dhkin.ik._gradient import gradient, losses
 
 F64 = torch.float64
 

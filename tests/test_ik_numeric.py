@@ -1,4 +1,4 @@
-"""Numeric IK (dhkin.ik.numeric.solve): success semantics, limits, seeds, shapes, robots."""
+"""Numeric IK (dhkin.ik.solve): success semantics, limits, seeds, shapes, robots."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import torch
 
 import dhkin
 from dhkin.errors import InputShapeError, InputValueError
-from dhkin.ik.numeric import solve, spd_solve
+from dhkin.ik._solve import solve, spd_solve
 
 DEG = math.pi / 180.0
 F64 = torch.float64
@@ -294,7 +294,7 @@ def test_weights_shape_the_path_not_the_tolerances() -> None:
 def test_lm_rotation_error_is_the_log_map_also_near_pi() -> None:
     from scipy.spatial.transform import Rotation
 
-    from dhkin.ik.numeric import _pose_error
+    from dhkin.ik._solve import _pose_error
 
     rng = torch.Generator().manual_seed(5)
     R = torch.from_numpy(Rotation.random(64, random_state=1).as_matrix())

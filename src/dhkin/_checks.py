@@ -122,3 +122,46 @@ def check_last_dims(t: torch.Tensor, name: str, dims: tuple[int, ...], what: str
             f"{name}: expected shape (..., {', '.join(map(str, dims))}) {what}, "
             f"got {tuple(t.shape)}"
         )
+
+
+def rigid_tolerance(dtype: torch.dtype) -> float:
+    """Entry-wise tolerance on ``R^T R - I`` and the bottom row for :func:`check_rigid`.
+
+    1e-6 for float64, 1e-4 for float32 and lower precisions (a float32 FK output is
+    orthonormal to about 1e-6).
+    """
+    return 1e-6 if dtype == torch.float64 else 1e-4
+
+
+def check_rigid(
+    t: torch.Tensor,
+    name: str,
+    *,
+    error: type[ValueError] = InputValueError,
+) -> None:
+    """Raise ``error`` unless every (4, 4) matrix of ``t`` is a rigid transform.
+
+    A rigid transform has a rotation block in SO(3) (``R^T R = I``, ``det R = +1``) and the
+    bottom row ``[0, 0, 0, 1]``, each entry within :func:`rigid_tolerance` of ``t``'s dtype.
+    Skipped under compilation; under torch.func transforms the values underneath are checked.
+
+    Args:
+        t: Transforms, (..., 4, 4), already shape-checked.
+        name: Argument name used in error messages.
+        error: The :class:`~dhkin.errors.DHKinError` subclass to raise.
+    """
+    if is_compiling() or t.numel() == 0:
+        return
+    v = unwrapped(t).double()
+    tol = rigid_tolerance(t.dtype)
+    bottom = torch.tensor([0.0, 0.0, 0.0, 1.0], dtype=torch.float64, device=v.device)
+    if bool(((v[..., 3, :] - bottom).abs() > tol).any()):
+        raise error(f"{name}: expected a homogeneous transform with last row [0, 0, 0, 1]")
+    R = v[..., :3, :3]
+    eye = torch.eye(3, dtype=torch.float64, device=v.device)
+    orth = ((R.transpose(-1, -2) @ R - eye).abs() <= tol).all()
+    if not (bool(orth) and bool((torch.linalg.det(R) > 0).all())):
+        raise error(
+            f"{name}: expected a rotation (orthonormal, det +1, to {tol:g} per entry) "
+            "in the top-left 3x3"
+        )

@@ -16,6 +16,7 @@ import torch
 from ._checks import (
     as_float_tensor,
     check_finite,
+    check_rigid,
     check_last_dims,
     is_compiling,
     recording,
@@ -47,21 +48,7 @@ def _as_transform(T: object, name: str) -> torch.Tensor | None:
     check_last_dims(t, name, (4, 4), "homogeneous transform")
     if t.requires_grad:  # only the top 3x4 block enters FK; perturbations (gradcheck) are fine
         return t
-    v = unwrapped(t)  # under vmap: every transform of the batch
-    bottom = v[..., 3, :]
-    expect = torch.tensor([0.0, 0.0, 0.0, 1.0], dtype=t.dtype, device=t.device)
-    if not bool(torch.allclose(bottom, expect.expand_as(bottom), atol=1e-9)):
-        raise RobotTableError(
-            f"{name}: expected a homogeneous transform with last row [0, 0, 0, 1]"
-        )
-    R = v[..., :3, :3].double()
-    eye = torch.eye(3, dtype=torch.float64, device=t.device)
-    tol = 1e-6 if t.dtype == torch.float64 else 1e-4
-    orthonormal = torch.allclose(R.transpose(-1, -2) @ R, eye.expand_as(R), atol=tol)
-    if not (orthonormal and bool((torch.det(R) > 0).all())):
-        raise RobotTableError(
-            f"{name}: expected a rotation (orthonormal, det +1) in the top-left 3x3"
-        )
+    check_rigid(t, name, error=RobotTableError)
     return t
 
 

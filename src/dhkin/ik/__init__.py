@@ -6,12 +6,12 @@ autograd (:func:`gradient`, with the loss terms in :data:`losses`).
 
 from ._result import IKResult as IKResult
 from ._result import IKSolutions as IKSolutions
-from .analytic import analytic as analytic
-from .analytic import closed_form_family as closed_form_family
-from .gradient import LossTerm as LossTerm
-from .gradient import gradient as gradient
-from .gradient import losses as losses
-from .numeric import solve as solve
+from ._analytic import analytic as analytic
+from ._analytic import closed_form_family as closed_form_family
+from ._gradient import LossTerm as LossTerm
+from ._gradient import gradient as gradient
+from ._gradient import losses as losses
+from ._solve import solve as solve
 
 __all__ = [
     "IKResult",

@@ -244,7 +244,7 @@ def _ik_numeric(
     jump_tol: float,
     kwargs: dict[str, Any],
 ) -> JointPathResult:
-    from ..ik.numeric import solve
+    from ..ik._solve import solve
 
     poses = target.pose
     prev = None if q0 is None else _check_q0(robot, q0, poses)
@@ -295,7 +295,7 @@ def _ik_analytic(
     jump_tol: float,
     kwargs: dict[str, Any],
 ) -> JointPathResult:
-    from ..ik.analytic import analytic
+    from ..ik._analytic import analytic
 
     poses = target.pose
     if position_only:
