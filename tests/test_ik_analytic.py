@@ -23,8 +23,8 @@ from hypothesis import strategies as st
 
 import dhkin
 from dhkin.errors import InputDTypeError, InputShapeError, InputValueError, NoClosedFormError
-from dhkin.ik._puma import PUMA_BRANCHES
 from dhkin.ik._analytic import _wrap, analytic, closed_form_family
+from dhkin.ik._puma import PUMA_BRANCHES
 
 PI = math.pi
 DEG = PI / 180.0

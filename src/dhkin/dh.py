@@ -16,11 +16,10 @@ import torch
 from ._checks import (
     as_float_tensor,
     check_finite,
-    check_rigid,
     check_last_dims,
+    check_rigid,
     is_compiling,
     recording,
-    unwrapped,
 )
 from ._fk_autograd import fk_closed_form_grad
 from .errors import InputShapeError, InputValueError, RobotTableError
