@@ -2,7 +2,7 @@
 
 dhkin solves all eight PUMA branches of a batch and validates each of them (reality, joint
 limits, and the FK residual of every branch, by a generated recursion fused with the residual
-test). Large batches run in blocks with one intra-op thread each (``dhkin._parallel``).
+test). Large batches run in blocks with one intra-op thread each (``dhkin._engine.parallel``).
 The peer is Robotics Toolbox's ``Puma560.ikine_a``, a per-pose Python solver of one branch
 (``config="lun"``) that also checks its answer by forward kinematics; it is timed on a few
 hundred poses and extrapolated per target. Ratios are rtb's time over dhkin's: per target

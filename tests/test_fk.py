@@ -17,8 +17,8 @@ from hypothesis import strategies as st
 from torch.autograd import forward_ad
 
 import dhkin
-from dhkin import fk as fkmod
-from dhkin._fk_autograd import COLUMNS_UP_TO
+from dhkin._engine import chain as fkmod
+from dhkin._engine.autograd import COLUMNS_UP_TO
 from dhkin.fk import dh_modified, dh_standard
 
 PI = math.pi

@@ -21,7 +21,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import dhkin
-from dhkin import jacobian as jac_module
+from dhkin._engine import jacobian as jac_module
 from dhkin.errors import InputShapeError, InputValueError
 from dhkin.fk import dh_modified, dh_standard
 from dhkin.jacobian import Frame, jacobian

@@ -9,7 +9,7 @@ import pytest
 import torch
 
 import dhkin
-from dhkin._parallel import block_workers, run_blocks
+from dhkin._engine.parallel import block_workers, run_blocks
 
 
 @pytest.mark.parametrize("workers", ["1", "2", "3"])

@@ -1,6 +1,7 @@
 """D-H robots: a chain of :class:`~dhkin.links.Link` rows with a base, a tool and joint limits.
 
-The parameters are defined in :mod:`dhkin.links`; the FK recursion lives in :mod:`dhkin.fk`.
+The parameters are defined in :mod:`dhkin.links`; the single-link transforms are in
+:mod:`dhkin.fk`, and the generated programs that chain them in :mod:`dhkin._engine`.
 """
 
 from __future__ import annotations
@@ -21,9 +22,10 @@ from ._checks import (
     is_compiling,
     recording,
 )
-from ._fk_autograd import fk_closed_form_grad
+from ._engine.autograd import fk_closed_form_grad
+from ._engine.chain import Chain
+from ._engine.jacobian import jacobian as _jacobian
 from .errors import InputShapeError, InputValueError, RobotTableError
-from .fk import Chain
 from .links import Link, Param, Prismatic, Revolute
 
 if TYPE_CHECKING:
@@ -292,7 +294,7 @@ class DHRobot:
             check_finite(qc, "q")
         # the closed-form backward, except under torch.func / forward AD (plain ops there)
         if chain.constant and (is_compiling() or not recording()):
-            return fk_closed_form_grad(self, qc, scalar=scalar, check=check)
+            return fk_closed_form_grad(chain, qc, scalar=scalar, check=check)
         return chain.frames(qc, all_frames=False)
 
     def fk_all(self, q: torch.Tensor, *, check: bool = True) -> torch.Tensor:
@@ -326,9 +328,10 @@ class DHRobot:
         Returns:
             (..., 6, n), rows (v, w): m/s and rad/s per unit joint rate.
         """
-        from .jacobian import jacobian
-
-        return jacobian(self, q, frame=frame, check=check)
+        if frame not in ("base", "tool"):
+            raise InputValueError(f"frame: expected 'base' or 'tool', got {frame!r}")
+        qc = self._check_q(q, check=False)
+        return _jacobian(self._chain, qc, tool_frame=frame == "tool", check=check)
 
     # ------------------------------------------------------------- variations
     def replace(self, **changes: Any) -> DHRobot:

@@ -42,7 +42,7 @@ import numpy as np
 import torch
 
 from .._checks import as_float_tensor, check_last_dims, is_compiling
-from .._parallel import run_blocks
+from .._engine.parallel import run_blocks
 from ..dh import DHRobot
 from ..errors import InputDTypeError, InputShapeError, InputValueError, NoClosedFormError
 from ..fk import dh_standard

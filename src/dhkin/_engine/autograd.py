@@ -11,24 +11,23 @@ backward pass is therefore one Jacobian evaluation instead of replaying ~40 elem
 and it is itself differentiable (double backward works), since the Jacobian is.
 
 First-order backward passes take faster routes. One configuration on the CPU runs FK and its
-backward on Python floats (:mod:`dhkin._soa_scalar`). Up to ``SMALL_BATCH`` configurations the
-forward keeps the link frames of FK's matrix path and the backward is a few batched kernels; up to
-``CHUNK`` the generated forward keeps the columns of its recursion that the generated backward
-reads (:func:`dhkin._soa_vjp.generate_fk_saving`); larger batches run the generated VJP, which
-replays the recursion in cache-sized chunks instead of holding those columns.
+backward on Python floats (:mod:`dhkin._engine.soa_scalar`). Up to ``SMALL_BATCH``
+configurations the forward keeps the link frames of FK's matrix path and the backward is a few
+batched kernels; up to ``CHUNK`` the generated forward keeps the columns of its recursion that
+the generated backward reads (:func:`dhkin._engine.soa_vjp.generate_fk_saving`); larger batches
+run the generated VJP, which replays the recursion in cache-sized chunks instead of holding
+those columns.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import torch
 
-from ._checks import is_compiling
-from .fk import CHUNK, SMALL_BATCH, Chain, finite_floats, from_floats, joint_rows
-
-if TYPE_CHECKING:
-    from .dh import DHRobot
+from .._checks import is_compiling
+from .chain import CHUNK, SMALL_BATCH, Chain, finite_floats, from_floats, joint_rows
+from .jacobian import jacobian
 
 __all__ = ["fk_closed_form_grad"]
 
@@ -39,33 +38,27 @@ COLUMNS_UP_TO = 1024
 
 class _FK(torch.autograd.Function):
     @staticmethod
-    def forward(
-        ctx: Any, q: torch.Tensor, robot: DHRobot, scalar: bool, check: bool
-    ) -> torch.Tensor:
+    def forward(ctx: Any, q: torch.Tensor, chain: Chain, scalar: bool, check: bool) -> torch.Tensor:
         # (autograd runs forward without grad)
-        chain = robot._chain
         T = _forward_floats(ctx, chain, q, check) if scalar else None
         kept: tuple[torch.Tensor, ...] = ()
         if T is None:
             T, kept = _forward_tensors(ctx, chain, q)
-        ctx.robot = robot
+        ctx.chain = chain
         ctx.save_for_backward(q, T, *kept)
         return T
 
     @staticmethod
     def backward(ctx: Any, G: torch.Tensor) -> tuple[torch.Tensor, None, None, None]:
         q, T, *kept = ctx.saved_tensors
-        robot = ctx.robot
-        chain = robot._chain
+        chain = ctx.chain
         n = q.shape[-1]
         B = q.numel() // n
         if torch.is_grad_enabled() or ctx.route == "jacobian":  # Jᵀ g, differentiable in q
-            from .jacobian import jacobian
-
             # w = vee-part of R G_Rᵀ = sum over columns k of R[:, k] × G_R[:, k]
             w = torch.linalg.cross(T[..., :3, :3], G[..., :3, :3], dim=-2).sum(dim=-1)
 
-            J = jacobian(robot, q, check=False)  # (..., 6, n)
+            J = jacobian(chain, q, tool_frame=False, check=False)  # (..., 6, n)
             g = torch.cat((G[..., :3, 3], w), dim=-1)  # (..., 6)
             return (J * g.unsqueeze(-1)).sum(dim=-2), None, None, None
         if ctx.route == "scalar":
@@ -171,12 +164,12 @@ def _vjp_frames(
 
 
 def fk_closed_form_grad(
-    robot: DHRobot, q: torch.Tensor, *, scalar: bool = False, check: bool = False
+    chain: Chain, q: torch.Tensor, *, scalar: bool = False, check: bool = False
 ) -> torch.Tensor:
     """Tool pose ``robot.fk(q)`` whose gradient in q comes from the geometric Jacobian.
 
     Args:
-        robot: A robot whose parameters, base and tool are constants.
+        chain: The chain of a robot whose parameters, base and tool are constants.
         q: Joint values, (..., n), requiring grad.
         scalar: q is one configuration for Python floats (``Chain.takes_scalar``).
         check: With ``scalar``, check q's floats for NaN and Inf (the caller checks others).
@@ -184,6 +177,6 @@ def fk_closed_form_grad(
     Returns:
         (..., 4, 4) tool poses.
     """
-    out = _FK.apply(q, robot, scalar, check)
+    out = _FK.apply(q, chain, scalar, check)
     assert isinstance(out, torch.Tensor)
     return out

@@ -32,7 +32,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import torch
 
-from .errors import InputValueError
+from ..errors import InputValueError
 
 __all__ = ["block_workers", "run_blocks"]
 

@@ -9,7 +9,7 @@ receives
 
 where ``z_i``, ``o_i`` are the joint's axis and a point on it, and ``g_v = G_3`` the gradient of
 ``p``. This is ``Jᵀ (g_v, w)`` without materialising the (B, 6, n) Jacobian (see
-:mod:`dhkin._fk_autograd`). The program replays the D-H recursion (the emitter shared with FK),
+:mod:`dhkin._engine.autograd`). The program replays the D-H recursion (the emitter shared with FK),
 reads the entries of G as ``(B,)`` rows of the ``(B, 16)`` gradient with any strides (the caller
 passes a dense G through one transposing copy, and a G broadcast over the batch as it is), and
 emits only ``(B,)`` row kernels after that:
@@ -25,7 +25,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Literal
 
-from ._soa import (
+from .soa import (
     FK_PROLOGUE,
     Coef,
     Col,
@@ -37,7 +37,7 @@ from ._soa import (
     recurse,
     tool_columns,
 )
-from ._soa_jac import _TOK, Row, _Jac, _live
+from .soa_jac import _TOK, Row, _Jac, _live
 
 __all__ = ["generate_fk_saving", "generate_vjp"]
 
@@ -190,7 +190,7 @@ def generate_fk_saving(
     Args:
         table, tool_entries, base_at_origin: As for :func:`generate_vjp`.
         part: ``"forward"``: ``fn(qT, P, BT, TT, consts, B, CS=None, out=None) -> (out,
-            saved)``, FK as :func:`dhkin._soa.generate` plus the tuple of (3, B) columns the
+            saved)``, FK as :func:`dhkin._engine.soa.generate` plus the tuple of (3, B) columns the
             backward reads; ``"backward"``: ``fn(S, consts, B, G2, out=None) -> (B, n)``, dL/dq
             from those columns ``S`` and the gradient ``G2`` as in :func:`generate_vjp`.
         columns: Emit the backward in whole (3, B) columns (fewer, wider kernels: faster for

@@ -3,7 +3,7 @@
 Closed-form IK validates every branch by forward kinematics. Writing the ``(k B, 4, 4)`` poses
 and comparing them afterwards costs more than the recursion itself (a transposing copy of the
 output, then a pass over it). This program runs the same structure-of-arrays recursion as
-:func:`dhkin._soa.generate` (base and tool included) and compares each entry of the tool pose
+:func:`dhkin._engine.soa.generate` (base and tool included) and compares each entry of the tool pose
 with the target while it is still in registers' reach: ``(p - p_goal)²`` summed, and the
 Frobenius ``‖R - R_goal‖²`` for pose targets, each against its threshold.
 """
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from ._soa import Coef, SoAProgram, Table, _Gen, build, recurse, tool_columns
+from .soa import Coef, SoAProgram, Table, _Gen, build, recurse, tool_columns
 
 __all__ = ["generate_residual"]
 

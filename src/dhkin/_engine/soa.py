@@ -19,7 +19,7 @@ from typing import NamedTuple, cast
 
 import torch
 
-from ._checks import recording
+from .._checks import recording
 
 __all__ = [
     "FK_PROLOGUE",

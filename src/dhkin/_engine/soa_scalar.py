@@ -1,16 +1,16 @@
 """Code generation of FK and its vector-Jacobian product on Python floats, for one configuration.
 
 At batch 1 the cost of FK is the number of tensor operations (each a few microseconds of
-dispatch), not arithmetic. This generator emits the same D-H recursion as :mod:`dhkin._soa`
-(the shared :func:`~dhkin._soa.recurse`), but on Python floats: a column named ``t`` is the
+dispatch), not arithmetic. This generator emits the same D-H recursion as :mod:`dhkin._engine.soa`
+(the shared :func:`~dhkin._engine.soa.recurse`), but on Python floats: a column named ``t`` is the
 three variables ``t_0, t_1, t_2``. Column scales, sign flips and exact zeros of constant
 parameters are resolved while generating, as for the tensor programs, so ``alpha = ±pi/2``
 costs nothing. The caller turns the 16 results into one tensor.
 
 The backward half computes, for the upstream gradient ``G = dL/dT`` (see
-:mod:`dhkin._soa_vjp`), ``z_i · (h − o_i × g_v)`` for a revolute joint and ``z_i · g_v`` for a
-prismatic one, with ``h = Σ_c T_c × G_c`` over the four top-block columns, from the axes and
-axis points that the forward half returns.
+:mod:`dhkin._engine.soa_vjp`), ``z_i · (h − o_i × g_v)`` for a revolute joint and
+``z_i · g_v`` for a prismatic one, with ``h = Σ_c T_c × G_c`` over the four top-block
+columns, from the axes and axis points that the forward half returns.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import math
 from collections.abc import Sequence
 from typing import Literal
 
-from ._soa import Coef, Col, SoAProgram, Table, _Gen, build, recurse, tool_columns
+from .soa import Coef, Col, SoAProgram, Table, _Gen, build, recurse, tool_columns
 
 __all__ = ["generate_scalar"]
 

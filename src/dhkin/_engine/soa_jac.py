@@ -1,7 +1,7 @@
 """Code generation of the structure-of-arrays geometric Jacobian of one robot.
 
 Columns are carried as ``(3, B)`` tensors with generation-time scales, as in the FK generator
-(:mod:`dhkin._soa`), so sign flips and exact zeros of constant parameters cost nothing.
+(:mod:`dhkin._engine.soa`), so sign flips and exact zeros of constant parameters cost nothing.
 
 World frame (``jacob0``): the forward FK recursion gives every joint axis ``z`` and origin; the
 Jacobian is written row by row, revolute ``(z × (p_tool - p_axis), z)`` and prismatic ``(z, 0)``:
@@ -25,7 +25,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from ._soa import Coef, Col, SoAProgram, Table, _Gen, _neg, build, recurse
+from .soa import Coef, Col, SoAProgram, Table, _Gen, _neg, build, recurse
 
 __all__ = ["generate_jacobian"]
 
@@ -350,7 +350,7 @@ def generate_jacobian(
     Returns:
         The program: ``fn(qT, P, BT, TT, consts, B, out=None, CS=None) -> (B, 6 n)`` (``(6 n,
         B)`` with ``batch_last``; 12 more columns or rows with ``with_pose``) with the
-        arguments of :class:`dhkin._soa.SoAProgram`, whose ``consts`` also carries the tool's
+        arguments of :class:`dhkin._engine.soa.SoAProgram`, whose ``consts`` also carries the tool's
         rotation rows ``R0, R1, R2`` as (3, 1) columns; ``out`` is an optional (B, 6 n) output
         buffer and ``CS`` optional precomputed ``(cos qT, sin qT)``.
     """
