@@ -23,7 +23,16 @@ from hypothesis import strategies as st
 import dhkin
 from dhkin.errors import InputValueError
 from dhkin.robots import list_robots, load_robot
-from dhkin.urdf import END_LINK, ROOT_LINK, matrix_to_rpy, to_pk, to_urdf
+from dhkin.urdf import (
+    END_LINK,
+    ROOT_LINK,
+    UNLIMITED_EFFORT,
+    UNLIMITED_POSITION,
+    UNLIMITED_VELOCITY,
+    matrix_to_rpy,
+    to_pk,
+    to_urdf,
+)
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
@@ -110,11 +119,73 @@ def test_xml_structure_and_limits(case: tuple[dhkin.DHRobot, np.random.Generator
         assert [float(v) for v in (axis.get("xyz") or "").split()] == [0.0, 0.0, 1.0]
         lim = j.find("limit")
         assert lim is not None
-        assert float(lim.get("velocity") or "nan") == (link.qdlim or 0.0)
+        velocity = UNLIMITED_VELOCITY if link.qdlim is None else link.qdlim
+        assert float(lim.get("velocity") or "nan") == velocity
+        assert float(lim.get("effort") or "nan") == UNLIMITED_EFFORT
         if link.qlim is not None:  # exact round trip of the limits (repr of floats)
             assert (float(lim.get("lower") or "nan"), float(lim.get("upper") or "nan")) == link.qlim
         elif link.revolute:
             assert lim.get("lower") is None and lim.get("upper") is None
+
+
+# ----------------------------------------------------------------------- limits as parsed
+def _limit_table() -> dhkin.DHRobot:
+    """Every combination: limited / continuous revolute, limited / unlimited prismatic,
+    with and without a velocity limit."""
+    return dhkin.DHRobot(
+        [
+            dhkin.Revolute(a=0.3, qlim=(-2.0, 2.5), qdlim=1.5, qddlim=4.0),
+            dhkin.Revolute(a=0.2, qdlim=None),
+            dhkin.Prismatic(alpha=0.4, qlim=(0.0, 0.4), qdlim=0.25),
+            dhkin.Prismatic(a=0.1),
+            dhkin.Revolute(d=0.1, qlim=(-1.0, 1.0)),
+        ],
+        name="limits",
+    )
+
+
+def test_limits_as_yourdfpy_reads_them() -> None:
+    """Velocity is qdlim where the table has one; no joint is written unable to move."""
+    robot = _limit_table()
+    model = load_yourdfpy(to_urdf(robot))
+    joints = [model.joint_map[name] for name in robot.joint_names]
+    assert [j.type for j in joints] == [
+        "revolute",
+        "continuous",
+        "prismatic",
+        "prismatic",
+        "revolute",
+    ]
+    velocities = [j.limit.velocity for j in joints]
+    assert velocities == [1.5, UNLIMITED_VELOCITY, 0.25, UNLIMITED_VELOCITY, UNLIMITED_VELOCITY]
+    assert all(j.limit.effort == UNLIMITED_EFFORT for j in joints)
+    assert all(j.limit.effort > 0 and j.limit.velocity > 0 for j in joints)
+    bounds = [(j.limit.lower, j.limit.upper) for j in joints]
+    assert bounds[0] == (-2.0, 2.5) and bounds[2] == (0.0, 0.4) and bounds[4] == (-1.0, 1.0)
+    assert bounds[3] == (-UNLIMITED_POSITION, UNLIMITED_POSITION)
+
+
+def test_limits_as_pytorch_kinematics_reads_them() -> None:
+    robot = _limit_table()
+    chain = to_pk(robot, dtype=torch.float64)
+    vlo, vhi = chain.get_joint_velocity_limits()
+    elo, ehi = chain.get_joint_effort_limits()
+    expected = [1.5, UNLIMITED_VELOCITY, 0.25, UNLIMITED_VELOCITY, UNLIMITED_VELOCITY]
+    np.testing.assert_allclose(np.asarray(vhi), expected, rtol=1e-7)
+    np.testing.assert_allclose(np.asarray(vlo), [-v for v in expected], rtol=1e-7)
+    np.testing.assert_allclose(np.asarray(ehi), [UNLIMITED_EFFORT] * robot.n, rtol=1e-7)
+    assert (np.asarray(elo) < 0).all()
+
+
+@pytest.mark.parametrize("name", list_robots())
+def test_builtin_robots_can_move(name: str) -> None:
+    """Every built-in joint is written with its table's velocity limit and a non-zero effort."""
+    robot = load_robot(name)
+    model = load_yourdfpy(robot.to_urdf())
+    for name_j, link in zip(robot.joint_names, robot.links, strict=True):
+        lim = model.joint_map[name_j].limit
+        assert lim.velocity == (UNLIMITED_VELOCITY if link.qdlim is None else link.qdlim)
+        assert lim.effort == UNLIMITED_EFFORT
 
 
 # ----------------------------------------------------------------------------- yourdfpy

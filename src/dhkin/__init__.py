@@ -24,6 +24,7 @@ from .links import Prismatic as Prismatic
 from .links import Revolute as Revolute
 from .robots import list_robots as list_robots
 from .robots import load_robot as load_robot
+from .robots import save_robot as save_robot
 from .rotation import EULER_SEQUENCES as EULER_SEQUENCES
 from .rotation import axis_angle_to_matrix as axis_angle_to_matrix
 from .rotation import direction_cosines as direction_cosines
@@ -137,6 +138,7 @@ __all__ = [
     "rotx",
     "roty",
     "rotz",
+    "save_robot",
     "select_rows",
     "singular_values",
     "skew",

@@ -1,5 +1,14 @@
 """Input validation shared by the public functions.
 
+Dtypes. Every public function of dhkin accepts and computes in **float32 and float64 only**
+(:data:`FLOAT_DTYPES`). Tensors and NumPy arrays of any other dtype (float16, bfloat16,
+integer, bool, complex) raise :class:`~dhkin.errors.InputDTypeError` with one message,
+``"<name>: expected float32 or float64 (float16 and bfloat16 are not supported: cast with
+.float()), got <dtype>"`` (:func:`check_float_dtype`). Half precision puts FK off by
+millimetres and leaves IK short of its tolerances, so it is refused rather than computed
+silently in another dtype. Python numbers and sequences are not tensors yet: they become the
+dtype of the other inputs, or the default dtype. Outputs follow the dtype of the inputs.
+
 Value checks (NaN, Inf) are skipped under ``torch.compile`` and when ``check=False``; under
 torch.func transforms they check the values underneath the transform's wrapping.
 """
@@ -14,6 +23,32 @@ import torch
 from torch.autograd import forward_ad
 
 from .errors import InputDTypeError, InputShapeError, InputValueError
+
+FLOAT_DTYPES: tuple[torch.dtype, ...] = (torch.float32, torch.float64)
+"""The dtypes every public function accepts and computes in."""
+
+
+def dtype_message(name: str, dtype: object) -> str:
+    """The one message for an unsupported dtype (see the module docstring)."""
+    return (
+        f"{name}: expected float32 or float64 (float16 and bfloat16 are not supported: cast "
+        f"with .float()), got {dtype}"
+    )
+
+
+def check_float_dtype(dtype: torch.dtype, name: str) -> torch.dtype:
+    """Return ``dtype`` if it is float32 or float64, else raise :class:`InputDTypeError`.
+
+    Args:
+        dtype: The dtype of an input, or a ``dtype=`` argument.
+        name: Argument name used in the error message.
+
+    Returns:
+        ``dtype``.
+    """
+    if dtype not in FLOAT_DTYPES:
+        raise InputDTypeError(dtype_message(name, dtype))
+    return dtype
 
 
 def is_compiling() -> bool:
@@ -60,7 +95,10 @@ def unwrapped(t: torch.Tensor) -> torch.Tensor:
 def as_float_tensor(
     x: object, name: str, *, like: torch.Tensor | None = None, check: bool = True
 ) -> torch.Tensor:
-    """Convert ``x`` to a floating tensor, raising a named error for integer or bool input.
+    """Convert ``x`` to a float32 or float64 tensor (the dtype rule of the module docstring).
+
+    Tensors keep their dtype, which must be float32 or float64, as must that of NumPy arrays.
+    Python numbers and sequences become ``like``'s dtype and device, or the default dtype.
 
     Args:
         x: Array-like input.
@@ -69,15 +107,16 @@ def as_float_tensor(
         check: Whether to check for NaN and Inf.
 
     Returns:
-        A floating-point tensor.
+        A float32 or float64 tensor.
+
+    Raises:
+        InputDTypeError: Any other dtype (float16, bfloat16, integer, bool, complex).
     """
     if isinstance(x, torch.Tensor):
         t = x
     else:
-        if isinstance(x, np.ndarray) and x.dtype.kind != "f":
-            raise InputDTypeError(
-                f"{name}: expected a floating-point array (float32 or float64), got {x.dtype}"
-            )
+        if isinstance(x, np.ndarray) and x.dtype not in (np.float32, np.float64):
+            raise InputDTypeError(dtype_message(name, x.dtype))
         try:
             if like is not None:  # straight to like's dtype: no detour through float32
                 t = torch.as_tensor(x, dtype=like.dtype, device=like.device)
@@ -89,10 +128,7 @@ def as_float_tensor(
             ) from exc
         if not t.is_floating_point():
             t = t.to(torch.get_default_dtype())
-    if not t.is_floating_point():
-        raise InputDTypeError(
-            f"{name}: expected a floating-point tensor (float32 or float64), got {t.dtype}"
-        )
+    check_float_dtype(t.dtype, name)
     if check:
         check_finite(t, name)
     return t

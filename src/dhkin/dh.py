@@ -16,6 +16,7 @@ import torch
 from ._checks import (
     as_float_tensor,
     check_finite,
+    check_float_dtype,
     check_last_dims,
     check_rigid,
     is_compiling,
@@ -33,6 +34,7 @@ __all__ = ["Convention", "DHRobot"]
 
 Convention = Literal["standard", "modified"]
 _PARAMS = ("theta", "d", "a", "alpha", "offset")
+_LIMITS = ("qlim", "qdlim", "qddlim", "radius")
 
 
 def _as_transform(T: object, name: str) -> torch.Tensor | None:
@@ -200,11 +202,12 @@ class DHRobot:
 
         Args:
             name: Key of :attr:`configs`.
-            dtype: Floating dtype of the result.
+            dtype: dtype of the result, float32 or float64.
 
         Returns:
             Joint values, (n,) rad or m.
         """
+        check_float_dtype(dtype, "dtype")
         if name not in self.configs:
             known = ", ".join(sorted(self.configs)) or "none"
             raise InputValueError(
@@ -335,20 +338,37 @@ class DHRobot:
         """The same robot with new parameters.
 
         Args:
-            **changes: Any of ``theta, d, a, alpha, offset`` as (..., n) tensors (or sequences
-                of n values), and any of ``base, tool, name, configs, convention``.
+            **changes: Any of
+
+                - ``theta, d, a, alpha, offset``: (..., n) tensors (or sequences of n values);
+                - ``qlim``: n entries, each ``(lower, upper)`` or ``None`` (continuous), or an
+                  (n, 2) array or tensor in which a row ``(-inf, inf)`` means continuous (the
+                  shape of :attr:`qlim`), rad or m;
+                - ``qdlim``, ``qddlim``: n values, each positive or ``None`` (``inf`` also
+                  means none, as in :attr:`qdlim`), rad/s or m/s and rad/s² or m/s²;
+                - ``radius``: n collision radii >= 0, m;
+                - ``base, tool, name, configs, convention``.
 
         Returns:
             A new :class:`DHRobot`; unchanged fields are shared.
+
+        Raises:
+            InputValueError: An unknown field.
+            RobotTableError: A value the constructor would reject (named ``field[i]`` for
+                joint ``i``, indices from 0), or not n of them.
         """
         robot_fields = {"base", "tool", "name", "configs", "convention"}
-        unknown = set(changes) - robot_fields - set(_PARAMS)
+        unknown = set(changes) - robot_fields - set(_PARAMS) - set(_LIMITS)
         if unknown:
             raise InputValueError(
                 f"replace: unknown field(s) {sorted(unknown)}; expected any of "
-                f"{sorted(robot_fields | set(_PARAMS))}"
+                f"{sorted(robot_fields | set(_PARAMS) | set(_LIMITS))}"
             )
         per_link: list[dict[str, Any]] = [{} for _ in self.links]
+        for key in _LIMITS:
+            if key in changes:
+                for i, value in enumerate(_per_joint(key, changes[key], self.n)):
+                    per_link[i][key] = value
         for key in _PARAMS:
             if key not in changes:
                 continue
@@ -362,8 +382,8 @@ class DHRobot:
             for i in range(self.n):
                 per_link[i][key] = val[..., i]
         links = [
-            _rebuild(link, kw) if kw else link
-            for link, kw in zip(self.links, per_link, strict=True)
+            _rebuild(link, kw, i) if kw else link
+            for i, (link, kw) in enumerate(zip(self.links, per_link, strict=True))
         ]
         kwargs: dict[str, Any] = {
             "links": links,
@@ -377,6 +397,18 @@ class DHRobot:
         return DHRobot(**kwargs)
 
     # ---------------------------------------------------------------- interop
+    def to_yaml(self, *, description: str | None = None) -> str:
+        """YAML table of this robot, read back unchanged by :func:`dhkin.load_robot`.
+
+        See :func:`dhkin.robots.to_yaml`; :func:`dhkin.save_robot` writes it to a file.
+
+        Args:
+            description: Optional free text stored under ``description``.
+        """
+        from .robots import to_yaml
+
+        return to_yaml(self, description=description)
+
     def to_urdf(self) -> str:
         """URDF text of this robot (see :func:`dhkin.urdf.to_urdf`)."""
         from .urdf import to_urdf
@@ -404,7 +436,29 @@ class DHRobot:
         )
 
 
-def _rebuild(link: Link, changes: dict[str, Any]) -> Link:
+def _per_joint(key: str, value: object, n: int) -> list[Any]:
+    """The n per-joint values of a ``replace`` limit field, ``inf`` read as "none"."""
+    if isinstance(value, torch.Tensor):
+        value = value.detach().cpu().double().numpy()
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    want = "(n, 2) values or n pairs (lower, upper) / None" if key == "qlim" else "n values"
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or len(value) != n:
+        got = f"{len(value)} entries" if isinstance(value, Sequence) else repr(value)
+        raise RobotTableError(f"{key}: expected {want} with n = {n}, got {got}")
+    out: list[Any] = []
+    for v in value:
+        if key == "qlim" and isinstance(v, Sequence) and len(v) == 2:
+            lo, hi = v
+            if lo == -math.inf and hi == math.inf:
+                v = None
+        elif key in ("qdlim", "qddlim") and v == math.inf:
+            v = None
+        out.append(v)
+    return out
+
+
+def _rebuild(link: Link, changes: dict[str, Any], index: int) -> Link:
     cls = Revolute if link.revolute else Prismatic
     kw: dict[str, Any] = {
         "theta": link.theta,
@@ -419,4 +473,8 @@ def _rebuild(link: Link, changes: dict[str, Any]) -> Link:
         "name": link.name,
     }
     kw.update(changes)
-    return cls(**kw)
+    try:
+        return cls(**kw)
+    except RobotTableError as exc:  # the constructor names the field: add the joint
+        field_name, _, rest = str(exc).partition(": ")
+        raise RobotTableError(f"{field_name}[{index}]: {rest}") from exc

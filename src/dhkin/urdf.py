@@ -22,11 +22,18 @@ The tree is ``world`` --[fixed ``base``]--> ``frame0`` ... ``frame{n}`` --[fixed
 ``robot.fk_all(q)[..., i, :, :]`` and link ``tool`` is ``robot.fk(q)``. The moving joints carry the
 robot's joint names (``robot.joint_names``), in order.
 
-Limits: a joint with ``qlim=None`` is written ``type="continuous"`` when revolute; a prismatic one
-without limits gets ``lower/upper = -/+1.0e9`` m, since URDF has no unlimited prismatic joint.
-``velocity`` is ``qdlim`` (``0.0`` where the table has none) and ``effort`` is ``0.0``: URDF
-requires both and dhkin has no effort data. Numbers are written with ``repr``, so the file holds
-the table's float64 values exactly.
+Limits. URDF requires ``effort`` and ``velocity`` on every moving joint, and readers that honour
+them treat ``0`` as a joint that cannot move, so no limit is ever written as zero:
+
+- a revolute joint with ``qlim=None`` is written ``type="continuous"`` (no ``lower``/``upper``);
+  a prismatic one without limits gets ``lower/upper = -/+`` :data:`UNLIMITED_POSITION` m, since
+  URDF has no unlimited prismatic joint;
+- ``velocity`` is the table's ``qdlim`` (rad/s or m/s) where it has one, else
+  :data:`UNLIMITED_VELOCITY`;
+- ``effort`` is :data:`UNLIMITED_EFFORT` (N m or N): dhkin tables hold no effort data;
+- ``qddlim`` is not written: URDF has no acceleration limit.
+
+Numbers are written with ``repr``, so the file holds the table's float64 values exactly.
 """
 
 from __future__ import annotations
@@ -45,13 +52,27 @@ if TYPE_CHECKING:
 
     from .dh import DHRobot
 
-__all__ = ["END_LINK", "ROOT_LINK", "matrix_to_rpy", "to_pk", "to_urdf"]
+__all__ = [
+    "END_LINK",
+    "ROOT_LINK",
+    "UNLIMITED_EFFORT",
+    "UNLIMITED_POSITION",
+    "UNLIMITED_VELOCITY",
+    "matrix_to_rpy",
+    "to_pk",
+    "to_urdf",
+]
 
 ROOT_LINK = "world"
 """Name of the URDF root link (the world frame of :meth:`dhkin.DHRobot.fk`)."""
 END_LINK = "tool"
 """Name of the URDF link of the tool frame (the pose :meth:`dhkin.DHRobot.fk` returns)."""
-_UNLIMITED_PRISMATIC = 1.0e9
+UNLIMITED_POSITION = 1.0e9
+"""``lower``/``upper`` magnitude (m) written for a prismatic joint without ``qlim``."""
+UNLIMITED_VELOCITY = 1.0e9
+"""``velocity`` (rad/s or m/s) written for a joint without ``qdlim``."""
+UNLIMITED_EFFORT = 1.0e9
+"""``effort`` (N m or N) written for every joint: dhkin tables hold no effort data."""
 
 
 def matrix_to_rpy(R: np.ndarray) -> tuple[float, float, float]:
@@ -180,11 +201,12 @@ def to_urdf(robot: DHRobot) -> str:
             _joint(root, f"dh{i + 1}", "fixed", f_parent, f_child, x_xyz, x_rpy)
         j = _joint(root, names[i], kind, j_parent, j_child, z_xyz, z_rpy)
         ET.SubElement(j, "axis", xyz="0.0 0.0 1.0")
-        lim = {"effort": "0.0", "velocity": repr(float(link.qdlim or 0.0))}
+        velocity = UNLIMITED_VELOCITY if link.qdlim is None else link.qdlim
+        lim = {"effort": repr(UNLIMITED_EFFORT), "velocity": repr(float(velocity))}
         if link.qlim is not None:
             lim["lower"], lim["upper"] = repr(link.qlim[0]), repr(link.qlim[1])
         elif not link.revolute:
-            lim["lower"], lim["upper"] = repr(-_UNLIMITED_PRISMATIC), repr(_UNLIMITED_PRISMATIC)
+            lim["lower"], lim["upper"] = repr(-UNLIMITED_POSITION), repr(UNLIMITED_POSITION)
         ET.SubElement(j, "limit", lim)
         if not modified:
             _joint(root, f"dh{i + 1}", "fixed", f_parent, f_child, x_xyz, x_rpy)

@@ -377,10 +377,7 @@ def _as_target(x: object, name: str, check: bool) -> Tensor:
             raise InputDTypeError(
                 f"{name}: expected a numeric array, got {type(x).__name__}"
             ) from exc
-    t = as_float_tensor(x, name, check=check)
-    if t.dtype not in DEFAULT_TOL:
-        raise InputDTypeError(f"{name}: expected float32 or float64, got {t.dtype}")
-    return t
+    return as_float_tensor(x, name, check=check)  # float32 or float64 (the dtype rule)
 
 
 def _apply(T: Tensor, p: Tensor) -> Tensor:

@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Literal
 
 import torch
 
-from .._checks import as_float_tensor, check_last_dims
+from .._checks import as_float_tensor, check_float_dtype, check_last_dims
 from ..errors import InputShapeError, InputValueError
 from ..rotation import matrix_to_rotvec
 from ._errors import reported_errors
@@ -288,6 +288,7 @@ def gradient(
         fdtype = q_init.dtype if like is None else like.dtype
     else:
         fdtype = like.dtype if like is not None else (dtype or torch.float64)
+        check_float_dtype(fdtype, "dtype")
         q_init = None
     device = like.device if like is not None else torch.device("cpu")
     lim = robot.qlim.to(dtype=fdtype, device=device)

@@ -47,9 +47,17 @@ the length unit), or the URDF-style compact form ``{xyz: [x, y, z], rpy: [roll, 
 (either key may be left out and defaults to zeros) meaning ``T = Trans(xyz) Rz(yaw) Ry(pitch)
 Rx(roll)``: roll about x, then pitch about y, then yaw about z, all about the fixed axes.
 
-Numbers. Integers and floats are accepted, booleans are not. PyYAML (YAML 1.1) reads an exponent
-without a decimal point or without a sign as a string (``1e-4``, ``1.0e4``); such strings are
-rejected with a message asking for ``1.0e-4`` or ``1.0e+4``.
+Numbers. Integers and floats are accepted, booleans and strings are not. A quoted number
+(``'400.0'``) is a string and is rejected as one. PyYAML (YAML 1.1) reads an exponent without a
+decimal point or without a sign as a string (``1e-4``, ``1.0e4``); such strings are rejected with
+a message asking for ``1.0e-4`` or ``1.0e+4``.
+
+Keys. Each key appears once per mapping: a repeated key (``alpha: 0.0, alpha: 90.0``, which
+plain PyYAML reads as the last value) is an error naming the file, the link and the key.
+
+Writing. :func:`save_robot` (or :meth:`DHRobot.to_yaml <dhkin.DHRobot.to_yaml>` for the text)
+writes a robot in this format, in metres and radians with every float64 value exact, so that
+:func:`load_robot` reads back the same robot.
 
 Errors. A malformed table raises :class:`~dhkin.errors.RobotTableError` whose message starts with
 the file, then the link (``links[2] (joint 3)``, indices from 0) where there is one, the field, and
@@ -63,5 +71,16 @@ from ._loader import list_robots as list_robots
 from ._loader import load_robot as load_robot
 from ._loader import robot_from_dict as robot_from_dict
 from ._loader import robot_path as robot_path
+from ._writer import robot_to_dict as robot_to_dict
+from ._writer import save_robot as save_robot
+from ._writer import to_yaml as to_yaml
 
-__all__ = ["list_robots", "load_robot", "robot_from_dict", "robot_path"]
+__all__ = [
+    "list_robots",
+    "load_robot",
+    "robot_from_dict",
+    "robot_path",
+    "robot_to_dict",
+    "save_robot",
+    "to_yaml",
+]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -27,6 +28,99 @@ _LENGTH_UNITS = {"m": 1.0, "mm": 1000.0}  # divisor to metres
 _ANGLE_UNITS = ("rad", "deg")
 _RIGID_TOL = 1e-6
 _NOTHING = object()
+# a float with an exponent that PyYAML (YAML 1.1) reads as a string: 1e-4, 1.0e4, .5E3
+_EXPONENT_STRING = re.compile(r"[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+")
+
+
+class _Quoted(str):
+    """A YAML scalar written in quotes: text, even where it looks like a number."""
+
+    __slots__ = ()
+
+
+class _DuplicateKey(yaml.YAMLError):
+    """A mapping holds a key twice (raised while a table is constructed)."""
+
+    def __init__(self, node: yaml.Node, key: object, lines: tuple[int, int]) -> None:
+        super().__init__(f"duplicate key {key!r}")
+        self.node, self.key, self.lines = node, key, lines
+
+
+class _TableLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that rejects duplicate mapping keys and marks quoted strings.
+
+    PyYAML keeps the last of two equal keys silently (``alpha: 0.0, alpha: 90.0`` reads as
+    90); here a mapping with a repeated key raises :class:`_DuplicateKey` instead (keys merged
+    in with ``<<`` may still be overridden, as YAML means them to be). Quoted scalars become
+    :class:`_Quoted`, so that a quoted number can be reported as a string.
+    """
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: dict[Any, int] = {}
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue
+            key = self.construct_object(key_node, deep=True)
+            line = key_node.start_mark.line + 1
+            try:
+                if key in seen:
+                    raise _DuplicateKey(node, key, (seen[key], line))
+                seen[key] = line
+            except TypeError:  # an unhashable key: PyYAML reports it
+                continue
+        return super().construct_mapping(node, deep=deep)
+
+    def construct_quoted_str(self, node: yaml.ScalarNode) -> str:
+        """A string scalar; :class:`_Quoted` if it was written in quotes."""
+        value = str(self.construct_scalar(node))
+        return _Quoted(value) if node.style in ("'", '"') else value
+
+
+_TableLoader.add_constructor("tag:yaml.org,2002:str", _TableLoader.construct_quoted_str)
+
+
+def _node_path(root: yaml.Node, target: yaml.Node) -> list[str | int] | None:
+    """Keys and indices from ``root`` down to ``target`` (identity), or None."""
+    if root is target:
+        return []
+    children: list[tuple[str | int, yaml.Node]] = []
+    if isinstance(root, yaml.MappingNode):
+        children = [(str(k.value), v) for k, v in root.value if isinstance(k, yaml.ScalarNode)]
+    elif isinstance(root, yaml.SequenceNode):
+        children = list(enumerate(root.value))
+    for step, child in children:
+        sub = _node_path(child, target)
+        if sub is not None:
+            return [step, *sub]
+    return None
+
+
+def _parse(text: str, source: str) -> object:
+    """The YAML document of a table, duplicate keys rejected with file, link and key."""
+    loader = _TableLoader(text)
+    root = None
+    try:
+        root = loader.get_single_node()
+        return None if root is None else loader.construct_document(root)
+    except _DuplicateKey as exc:
+        path = _node_path(root, exc.node) if root is not None else None
+        tab = _Table(source)
+        link = None
+        if path is not None and len(path) >= 2 and path[0] == "links" and isinstance(path[1], int):
+            link, path = path[1], path[2:]
+        prefix = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in path or [])
+        first, again = exc.lines
+        where = f"on line {first}" if first == again else f"on lines {first} and {again}"
+        raise tab.error(
+            f"{prefix.lstrip('.')}.{exc.key}".lstrip("."),
+            f"each key once in a mapping, found this key twice ({where}); PyYAML would keep "
+            "the last value silently",
+            link=link,
+        ) from None
+    except yaml.YAMLError as exc:
+        raise RobotTableError(f"{source}: not valid YAML: {exc}") from exc
+    finally:
+        loader.dispose()
 
 
 class _Table:
@@ -63,7 +157,19 @@ class _Table:
     def number(self, value: object, field: str, *, link: int | None = None) -> float:
         """A finite number (int or float, not bool)."""
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            if isinstance(value, str) and _numeric_string(value):
+            if isinstance(value, _Quoted) and _numeric_string(value):
+                raise self.error(
+                    field,
+                    f"a number, got the quoted string {str(value)!r}: a value in quotes is "
+                    "text, so write the number without quotes"
+                    + (
+                        " (an exponent as 1.0e-4 or 1.0e+4)"
+                        if _EXPONENT_STRING.fullmatch(value)
+                        else ""
+                    ),
+                    link=link,
+                )
+            if isinstance(value, str) and _EXPONENT_STRING.fullmatch(value):
                 raise self.error(
                     field,
                     f"a number, got the string {value!r}: PyYAML reads an exponent without a "
@@ -71,7 +177,9 @@ class _Table:
                     "rather than 1e-4 or 1.0e4",
                     link=link,
                 )
-            raise self.error(field, "a number", value, link=link)
+            raise self.error(
+                field, "a number", str(value) if isinstance(value, str) else value, link=link
+            )
         out = float(value)
         if not math.isfinite(out):
             raise self.error(field, "a finite number", value, link=link)
@@ -231,7 +339,7 @@ def _read_link(tab: _Table, value: object, i: int) -> Link:
             qdlim=qdlim,
             qddlim=qddlim,
             radius=tab.length(radius),
-            name=name,
+            name=None if name is None else str(name),
         )
     except RobotTableError as exc:  # pragma: no cover - every field is checked above
         raise RobotTableError(f"{tab.source}: links[{i}] (joint {i + 1}): {exc}") from exc
@@ -249,7 +357,7 @@ def _read_configs(tab: _Table, value: object, links: list[Link]) -> dict[str, tu
         if not isinstance(vals, list) or len(vals) != n:
             got = f"{len(vals)} values" if isinstance(vals, list) else repr(vals)
             raise tab.error(field, f"a list of {n} joint values (one per link), got {got}")
-        out[key] = tuple(
+        out[str(key)] = tuple(
             tab.joint(tab.number(v, f"{field}[{j}]"), link.revolute)
             for j, (v, link) in enumerate(zip(vals, links, strict=True))
         )
@@ -302,7 +410,7 @@ def robot_from_dict(data: object, source: str = "<dict>") -> DHRobot:
         convention="modified" if convention == "modified" else "standard",
         base=base,
         tool=tool,
-        name=name,
+        name=str(name),
         configs=configs,
     )
 
@@ -375,10 +483,7 @@ def load_robot(name_or_path: str | os.PathLike[str]) -> DHRobot:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise RobotTableError(f"{source}: cannot read the robot table ({exc.strerror})") from exc
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise RobotTableError(f"{source}: not valid YAML: {exc}") from exc
+    data = _parse(text, source)
     if not isinstance(data, Mapping):
         raise RobotTableError(
             f"{source}: expected a mapping at the top level (name, convention, links, ...), "
