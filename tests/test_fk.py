@@ -7,8 +7,11 @@ test_fk_rtb.py and test_urdf.py; here the checks are structural and against clos
 from __future__ import annotations
 
 import math
+import re
 import warnings
+from typing import Any
 
+import numpy as np
 import pytest
 import seed_tables
 import torch
@@ -467,8 +470,113 @@ def test_error_wrong_last_dim() -> None:
 
 
 def test_error_integer_dtype() -> None:
-    with pytest.raises(dhkin.DHKinError, match="q: expected a floating-point"):
+    with pytest.raises(dhkin.InputDTypeError, match=r"^q: expected float32 or float64 .*int64"):
         seed_puma().fk(torch.zeros(6, dtype=torch.int64))
+
+
+# ------------------------------------------------------------------- the one dtype rule
+# float32 and float64 only, everywhere (dhkin._checks): every other dtype gets one message
+DTYPE_MESSAGE = r"^{name}: expected float32 or float64 \(float16 and bfloat16 are not supported"
+REJECTED = [torch.float16, torch.bfloat16, torch.int64, torch.int32, torch.bool, torch.complex64]
+
+
+def _dtype_cases() -> list[tuple[str, str, Any]]:
+    """(id, argument name, call(dtype) -> output) for the public functions that take tensors."""
+    from dhkin import planning, trajectory
+
+    puma = dhkin.load_robot("puma560")
+    q64 = torch.full((2, 6), 0.3, dtype=torch.float64)
+    T64 = puma.fk(q64)
+    arm = dhkin.load_robot("planar2r")
+    p64 = torch.tensor([[0.5, 0.7, 0.0]], dtype=torch.float64)
+
+    def q(dt: torch.dtype) -> torch.Tensor:
+        return q64.to(dt)
+
+    def T(dt: torch.dtype) -> torch.Tensor:
+        return T64.to(dt)
+
+    sphere = planning.Sphere([1.0, 0.0, 0.0], 0.1)
+    return [
+        ("fk", "q", lambda dt: puma.fk(q(dt))),
+        ("fk_all", "q", lambda dt: puma.fk_all(q(dt))),
+        ("jacobian", "q", lambda dt: puma.jacobian(q(dt))),
+        ("jacobian_tool", "q", lambda dt: dhkin.jacobian.jacobian(puma, q(dt), frame="tool")),
+        ("wrap_to_limits", "q", lambda dt: puma.wrap_to_limits(q(dt))),
+        ("ik.solve", "T_goal", lambda dt: dhkin.ik.solve(puma, T(dt)).q),
+        (
+            "ik.solve_position",
+            "position",
+            lambda dt: dhkin.ik.solve(puma, position=T(dt)[..., :3, 3]).q,
+        ),
+        ("ik.gradient", "T_goal", lambda dt: dhkin.ik.gradient(puma, T(dt), steps=1).q),
+        (
+            "ik.gradient_q0",
+            "q0",
+            lambda dt: dhkin.ik.gradient(puma, loss=lambda q, T: q.sum(-1), q0=q(dt), steps=1).q,
+        ),
+        ("ik.analytic", "T_goal", lambda dt: dhkin.ik.analytic(puma, T(dt)).q),
+        (
+            "ik.analytic_position",
+            "position",
+            lambda dt: dhkin.ik.analytic(arm, position=p64.to(dt)).q,
+        ),
+        ("transform_inverse", "T", lambda dt: dhkin.transform_inverse(T(dt))),
+        ("matrix_to_quat_wxyz", "R", lambda dt: dhkin.matrix_to_quat_wxyz(T(dt)[..., :3, :3])),
+        ("manipulability", "q", lambda dt: dhkin.manipulability(puma, q(dt))),
+        ("cubic", "q0", lambda dt: trajectory.cubic(q(dt)[0], q64[1], 5, duration=1.0).q),
+        ("link_capsules", "q", lambda dt: planning.link_capsules(puma, q(dt))[0]),
+        ("distance", "q", lambda dt: planning.distance(puma, q(dt), [sphere])),
+        (
+            "DHRobot.base",
+            "base",
+            lambda dt: dhkin.DHRobot([dhkin.Revolute(a=1.0)], base=torch.eye(4, dtype=dt)).fk(
+                torch.zeros(1, dtype=dt)
+            ),
+        ),
+        (
+            "Revolute.a",
+            "a",
+            lambda dt: dhkin.DHRobot([dhkin.Revolute(a=torch.tensor(1.0, dtype=dt))]).fk(
+                torch.zeros(1, dtype=dt)
+            ),
+        ),
+        ("config", "dtype", lambda dt: puma.config("qz", dtype=dt)),
+        (
+            "ik.gradient_dtype",
+            "dtype",
+            lambda dt: (
+                dhkin.ik.gradient(puma, loss=lambda q, T: (q * q).sum(-1), steps=1, dtype=dt).q
+            ),
+        ),
+    ]
+
+
+@pytest.mark.parametrize("case", _dtype_cases(), ids=lambda c: c[0])
+def test_one_dtype_rule(case: tuple[str, str, Any]) -> None:
+    """float32 and float64 are accepted, and the output follows them; every other dtype raises
+    InputDTypeError with the same message, naming the argument."""
+    _, name, call = case
+    for dt in (torch.float32, torch.float64):
+        out = call(dt)
+        assert out.dtype == dt
+    for dt in REJECTED:
+        with pytest.raises(
+            dhkin.DHKinError, match=DTYPE_MESSAGE.format(name=re.escape(name))
+        ) as info:
+            call(dt)
+        assert str(dt) in str(info.value)
+
+
+def test_dtype_rule_for_numpy_and_python_input() -> None:
+    """NumPy arrays follow the rule too; Python numbers and lists become a float dtype."""
+    puma = dhkin.load_robot("puma560")
+    for bad in (np.zeros(6, dtype=np.float16), np.zeros(6, dtype=np.int64)):
+        with pytest.raises(dhkin.InputDTypeError, match=DTYPE_MESSAGE.format(name="q")):
+            puma.fk(bad)
+    assert puma.fk(np.zeros(6, dtype=np.float32)).dtype == torch.float32
+    assert puma.fk(np.zeros(6)).dtype == torch.float64
+    assert puma.fk([0, 0, 0, 0, 0, 0]).dtype == torch.get_default_dtype()
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])

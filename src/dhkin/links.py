@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 
 import torch
 
+from ._checks import FLOAT_DTYPES, dtype_message
 from .errors import RobotTableError
 
 __all__ = ["Link", "Param", "Prismatic", "Revolute"]
@@ -41,10 +42,8 @@ Param = float | torch.Tensor
 
 def _check_param(value: object, name: str) -> Param:
     if isinstance(value, torch.Tensor):
-        if not value.is_floating_point():
-            raise RobotTableError(
-                f"{name}: expected a float or a floating-point tensor, got {value.dtype}"
-            )
+        if value.dtype not in FLOAT_DTYPES:  # the dtype rule of dhkin._checks
+            raise RobotTableError(dtype_message(name, value.dtype))
         return value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise RobotTableError(f"{name}: expected a number, got {value!r}")

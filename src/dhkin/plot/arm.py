@@ -1,8 +1,9 @@
 """Pictures of an arm: its link capsules at one configuration or along a path, with obstacles.
 
 Planar robots (every joint axis parallel to the world z axis) are drawn in the x-y plane,
-others in 3D. matplotlib is imported inside the functions and figures are drawn on matplotlib's
-Agg canvas (no pyplot, no display needed).
+others in 3D. matplotlib is imported inside the functions. :func:`plot_arm` draws into the
+axes it is given, or into a new figure made without pyplot (no display needed), and returns the
+figure and the axes; saving a file is optional.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import torch
 
 from .._checks import as_float_tensor
 from ..dh import DHRobot
-from ..errors import InputShapeError
+from ..errors import InputShapeError, InputValueError
 
 __all__ = ["is_planar", "plot_arm"]
 
@@ -42,16 +43,30 @@ def is_planar(robot: DHRobot) -> bool:
     return bool((T[:, 2, 2].abs() > 1.0 - 1e-9).all())
 
 
-def _figure(three_d: bool, title: str | None) -> tuple[Any, Any]:
-    from matplotlib.figure import Figure
+def _is_3d(ax: Any) -> bool:
+    return getattr(ax, "name", "") == "3d"
 
-    fig = Figure(figsize=(6.0, 6.0), layout="constrained")
-    if three_d:
-        importlib.import_module("mpl_toolkits.mplot3d")  # registers the 3d projection
 
-        ax = fig.add_subplot(projection="3d")
+def _figure(three_d: bool, title: str | None, ax: Any | None = None) -> tuple[Any, Any]:
+    """The figure and axes to draw on: ``ax`` and its figure, or a new 6 x 6 in figure."""
+    if ax is None:
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=(6.0, 6.0), layout="constrained")
+        if three_d:
+            importlib.import_module("mpl_toolkits.mplot3d")  # registers the 3d projection
+
+            ax = fig.add_subplot(projection="3d")
+        else:
+            ax = fig.add_subplot()
     else:
-        ax = fig.add_subplot()
+        if three_d and not _is_3d(ax):
+            raise InputValueError(
+                "ax: expected 3D axes (add_subplot(projection='3d')) for a spatial robot or a "
+                f"view angle, got {type(ax).__name__}"
+            )
+        fig = ax.get_figure()
+    if not three_d:
         ax.set_aspect("equal")
     if title:
         ax.set_title(title)
@@ -180,34 +195,51 @@ def plot_arm(
     q_or_path: object,
     obstacles: Sequence[Any] | Any | None = None,
     *,
-    path: str | os.PathLike[str],
+    ax: Any | None = None,
+    elev: float | None = None,
+    azim: float | None = None,
+    path: str | os.PathLike[str] | None = None,
     tool_radius: float | None = None,
     frames: int = 8,
     title: str | None = None,
     dpi: int = 100,
-) -> Path:
-    """Draw the arm's link capsules at a configuration, or along a path, and save the figure.
+) -> tuple[Any, Any]:
+    """Draw the arm's link capsules at a configuration, or along a path.
 
     Planar arms (see :func:`is_planar`) are drawn in the x-y plane with their capsules to
-    scale; other arms in 3D, links as thick lines. A path is followed along its straight
-    joint-space segments; ``frames`` configurations spread over it are drawn (fading from light
-    to dark) with the trace of the tool point.
+    scale, unless a view angle or 3D axes are given; other arms in 3D, links as thick lines.
+    A path is followed along its straight joint-space segments; ``frames`` configurations
+    spread over it are drawn (fading from light to dark) with the trace of the tool point.
 
     Args:
         robot: The robot.
         q_or_path: A configuration (n,) or a path (K, n), rad or m.
         obstacles: Obstacles of :mod:`dhkin.planning` to draw, or None.
-        path: Output file; the format follows the suffix (``.png``, ``.pdf``, ``.svg``).
+        ax: matplotlib axes to draw into (3D axes, ``projection="3d"``, for a spatial robot or
+            a view angle); default a new figure of 6 x 6 inches made without pyplot.
+        elev: Elevation of the 3D view, degrees (matplotlib's ``view_init``); default the
+            axes' own (30 for new axes). Giving a view angle draws a planar arm in 3D too.
+        azim: Azimuth of the 3D view, degrees; default the axes' own (-60 for new axes).
+        path: Optional file to save the figure to; the format follows the suffix (``.png``,
+            ``.pdf``, ``.svg``).
         tool_radius: Also draw the tool capsule of this radius (the robot needs a tool).
         frames: Largest number of configurations drawn along a path.
-        title: Figure title.
-        dpi: Resolution of raster formats.
+        title: Axes title.
+        dpi: Resolution of raster formats when saving.
 
     Returns:
-        The path written, as a :class:`~pathlib.Path`.
+        ``(fig, ax)``: the matplotlib ``Figure`` and the axes drawn on.
 
     Raises:
         InputShapeError: ``q_or_path`` is not (n,) or (K, n).
+        InputValueError: ``ax`` is 2D where 3D axes are needed.
+
+    Example:
+        >>> import dhkin, torch
+        >>> from dhkin.plot import plot_arm
+        >>> fig, ax = plot_arm(dhkin.load_robot("puma560"), torch.zeros(6), elev=20, azim=45)
+        >>> ax.name, ax.elev, ax.azim
+        ('3d', 20, 45)
     """
     from ..planning.collision import _obstacle_list, link_capsules
 
@@ -233,9 +265,10 @@ def plot_arm(
     pts = np.concatenate((p0.reshape(-1, 3), p1.reshape(-1, 3), tip))
     span = float(np.abs(pts).max()) + float(rad.max(initial=0.0)) + 0.05
     lim = np.array([[-span, span]] * 3)
-    fig, ax = _figure(not planar, title)
+    three_d = not planar or elev is not None or azim is not None or _is_3d(ax)
+    fig, ax = _figure(three_d, title, ax)
     shades = np.linspace(0.35, 1.0, len(pick))
-    if planar:
+    if not three_d:
         from matplotlib.patches import Polygon
 
         _draw_obstacles_2d(ax, obs, lim)
@@ -287,6 +320,7 @@ def plot_arm(
         ax.set_ylabel("y (m)")
         ax.set_zlabel("z (m)")
         ax.set_box_aspect((1.0, 1.0, 1.0))
-    out = Path(path)
-    fig.savefig(out, dpi=dpi)
-    return out
+        ax.view_init(elev=ax.elev if elev is None else elev, azim=ax.azim if azim is None else azim)
+    if path is not None:
+        fig.savefig(Path(path), dpi=dpi)
+    return fig, ax
