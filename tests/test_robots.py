@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import copy
 import math
+import os
+import re
+import tempfile
 import warnings
 from pathlib import Path
 from typing import Any
@@ -12,6 +15,8 @@ import numpy as np
 import pytest
 import torch
 import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import dhkin
 from dhkin.errors import DHKinError, RobotTableError, UnknownRobotError
@@ -403,3 +408,296 @@ def test_missing_file_names_the_file(tmp_path: Path) -> None:
 def test_bad_argument_type() -> None:
     with pytest.raises(UnknownRobotError, match="name_or_path"):
         load_robot(3)  # type: ignore[arg-type]
+
+
+# ---------------------------------------------------------------- duplicate keys, quotes
+LINK = (
+    "{type: revolute, theta: 0.0, d: 0.0, a: 0.5, alpha: 0.0, offset: 0.0, "
+    "qlim: [-1.0, 1.0], qdlim: 1.0, qddlim: 2.0, radius: 0.03}"
+)
+TABLE = f"name: dup\nconvention: standard\nlinks:\n  - {LINK}\n  - {LINK}\n"
+
+
+@pytest.mark.parametrize(
+    ("text", "where"),
+    [
+        # the issue's case: a link row with alpha twice, in flow style
+        (
+            TABLE.replace("alpha: 0.0", "alpha: 0.0, alpha: 90.0", 2).replace(
+                "alpha: 0.0, alpha: 90.0", "alpha: 0.0", 1
+            ),
+            r"links\[1\] \(joint 2\): field 'alpha'",
+        ),
+        # block style, the key far apart (lines 5 and 14)
+        (
+            "name: dup\nconvention: standard\nlinks:\n  - type: revolute\n    alpha: 0.0\n"
+            "    theta: 0.0\n    d: 0.0\n    a: 0.5\n    offset: 0.0\n    qlim: null\n"
+            "    qdlim: null\n    qddlim: null\n    radius: 0.0\n    alpha: 1.5\n",
+            r"links\[0\] \(joint 1\): field 'alpha'.*lines 5 and 14",
+        ),
+        (TABLE + "name: again\n", r"dup\.yaml: field 'name'.*lines 1 and 6"),
+        (TABLE + "base: {xyz: [0.0, 0.0, 0.1], xyz: [0.0, 0.0, 0.2]}\n", r"field 'base\.xyz'"),
+        (TABLE + "configs:\n  home: [0.0, 0.0]\n  home: [0.1, 0.1]\n", r"field 'configs\.home'"),
+        (TABLE + "units: {length: m, length: mm}\n", r"field 'units\.length'"),
+    ],
+    ids=["link-flow", "link-block", "top", "base", "configs", "units"],
+)
+def test_duplicate_keys_rejected(tmp_path: Path, text: str, where: str) -> None:
+    """PyYAML would keep the last value silently: the error names the file, link and key."""
+    path = _write(tmp_path / "dup.yaml", text)
+    assert yaml.safe_load(text) is not None  # plain PyYAML accepts the file
+    with pytest.raises(RobotTableError, match=where) as info:
+        load_robot(path)
+    msg = str(info.value)
+    assert msg.startswith(f"{path}: ") and "twice" in msg, msg
+
+
+def test_merge_keys_may_override(tmp_path: Path) -> None:
+    """A key merged in with << may be overridden (that is what merging means in YAML)."""
+    text = (
+        f"name: merged\nconvention: standard\nlinks:\n  - &first {LINK}\n"
+        "  - {<<: *first, a: 0.25}\n"
+    )
+    robot = load_robot(_write(tmp_path / "merge.yaml", text))
+    assert [float(link.a) for link in robot.links] == [0.5, 0.25]
+
+
+@pytest.mark.parametrize(
+    ("value", "field", "link"),
+    [("'400.0'", "a", 1), ('"0.5"', "qdlim", 0), ("'1e-4'", "d", 0), ("'3'", "radius", 1)],
+)
+def test_quoted_number_is_named_a_string(tmp_path: Path, value: str, field: str, link: int) -> None:
+    rows = [LINK, LINK]
+    rows[link] = re.sub(rf"\b{field}: [^,}}]+", f"{field}: {value}", rows[link])
+    text = f"name: q\nconvention: standard\nlinks:\n  - {rows[0]}\n  - {rows[1]}\n"
+    with pytest.raises(RobotTableError) as info:
+        load_robot(_write(tmp_path / "quoted.yaml", text))
+    msg = str(info.value)
+    assert f"links[{link}] (joint {link + 1}): field '{field}'" in msg, msg
+    assert "quoted string" in msg and "without quotes" in msg, msg
+    assert "PyYAML reads an exponent" not in msg, msg  # not the exponent hint
+
+
+def test_quoted_number_in_base_and_configs(tmp_path: Path) -> None:
+    text = TABLE + "base: {xyz: [0.0, '0.1', 0.0]}\n"
+    with pytest.raises(RobotTableError, match=r"field 'base\.xyz\[1\]'.*quoted string '0\.1'"):
+        load_robot(_write(tmp_path / "qb.yaml", text))
+    text = TABLE + "configs:\n  home: [0.0, '0.5']\n"
+    with pytest.raises(RobotTableError, match=r"field 'configs\.home\[1\]'.*quoted string"):
+        load_robot(_write(tmp_path / "qc.yaml", text))
+
+
+def test_quoted_strings_load_as_plain_str(tmp_path: Path) -> None:
+    text = TABLE.replace("name: dup", 'name: "my arm"') + "configs:\n  'home': [0.0, 0.0]\n"
+    robot = load_robot(_write(tmp_path / "names.yaml", text))
+    assert type(robot.name) is str and robot.name == "my arm"
+    assert all(type(k) is str for k in robot.configs)
+
+
+# ------------------------------------------------------------------------ saving robots
+def assert_same_robot(r1: dhkin.DHRobot, r2: dhkin.DHRobot) -> None:
+    """Every field of the two robots is equal (floats exactly)."""
+    assert (r1.name, r1.convention, r1.n, r1.revolute) == (
+        r2.name,
+        r2.convention,
+        r2.n,
+        r2.revolute,
+    )
+    for l1, l2 in zip(r1.links, r2.links, strict=True):
+        assert type(l1) is type(l2)
+        for f in ("theta", "d", "a", "alpha", "offset"):
+            assert float(getattr(l1, f)) == float(getattr(l2, f)), f
+        assert (l1.qlim, l1.qdlim, l1.qddlim, l1.radius, l1.name) == (
+            l2.qlim,
+            l2.qdlim,
+            l2.qddlim,
+            l2.radius,
+            l2.name,
+        )
+    assert dict(r1.configs) == dict(r2.configs)
+    for T1, T2 in ((r1.base, r2.base), (r1.tool, r2.tool)):
+        assert (T1 is None) == (T2 is None)
+        if T1 is not None and T2 is not None:
+            assert torch.equal(T1.double(), T2.double())
+
+
+@pytest.mark.parametrize("name", BUILTIN)
+def test_builtin_round_trip(tmp_path: Path, name: str) -> None:
+    robot = load_robot(name)
+    path = dhkin.save_robot(robot, tmp_path / f"{name}.yaml")
+    assert path == tmp_path / f"{name}.yaml"
+    assert path.read_text(encoding="utf-8") == robot.to_yaml()
+    again = load_robot(path)
+    assert_same_robot(robot, again)
+    q = torch.rand(5, robot.n, dtype=torch.float64, generator=torch.Generator().manual_seed(1))
+    assert torch.equal(again.fk(q), robot.fk(q))
+    assert again.to_yaml() == robot.to_yaml()
+
+
+_NAMES = st.one_of(
+    st.sampled_from(["yes", "no", "null", "~", "1.5", "0x1f", "on", "- x", "a: b", "#c", " pad "]),
+    st.text(st.characters(blacklist_categories=("Cs", "Cc", "Zl", "Zp")), min_size=1, max_size=8),
+)
+_FLOATS = st.one_of(
+    st.floats(-10.0, 10.0, allow_nan=False),
+    st.floats(-1e-300, 1e-300, allow_nan=False),  # subnormal and tiny exponents
+    st.sampled_from([0.0, -0.0, 1e-5, 1.0e16, -2.5e-12, math.pi, 0.1 + 0.2]),
+)
+
+
+@st.composite
+def random_robots(draw: st.DrawFn) -> dhkin.DHRobot:
+    """Random tables: both conventions and joint types, every optional field on or off."""
+    n = draw(st.integers(1, 6))
+    # joint names unique, and unlike the defaults q1, q2, ... of unnamed joints
+    names = draw(
+        st.lists(
+            _NAMES.filter(lambda s: re.fullmatch(r"q\d+", s) is None),
+            min_size=n,
+            max_size=n,
+            unique=True,
+        )
+    )
+    links = []
+    for i in range(n):
+        lo = draw(_FLOATS)
+        width = draw(st.floats(1e-6, 10.0))
+        cls = dhkin.Revolute if draw(st.booleans()) else dhkin.Prismatic
+        links.append(
+            cls(
+                **{f: draw(_FLOATS) for f in ("theta", "d", "a", "alpha", "offset")},
+                qlim=draw(st.sampled_from([None, (lo, lo + width)])),
+                qdlim=draw(st.one_of(st.none(), st.floats(1e-9, 1e9))),
+                qddlim=draw(st.one_of(st.none(), st.floats(1e-9, 1e9))),
+                radius=draw(st.floats(0.0, 1.0)),
+                name=names[i] if draw(st.booleans()) else None,
+            )
+        )
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+
+    def transform() -> torch.Tensor:
+        T = np.eye(4)
+        T[:3, :3] = Rotation.from_rotvec(rng.uniform(-3.0, 3.0, 3)).as_matrix()
+        T[:3, 3] = rng.uniform(-1.0, 1.0, 3)
+        return torch.tensor(T)
+
+    configs = {
+        k: [draw(_FLOATS) for _ in range(n)]
+        for k in draw(st.lists(_NAMES, max_size=3, unique=True))
+    }
+    return dhkin.DHRobot(
+        links,
+        convention=draw(st.sampled_from(["standard", "modified"])),
+        base=transform() if draw(st.booleans()) else None,
+        tool=transform() if draw(st.booleans()) else None,
+        name=draw(_NAMES),
+        configs=configs,
+    )
+
+
+@settings(max_examples=40, deadline=None)
+@given(random_robots())
+def test_random_round_trip(robot: dhkin.DHRobot) -> None:
+    text = robot.to_yaml()
+    assert "units" not in yaml.safe_load(text)  # SI: nothing is converted on load
+    with tempfile.TemporaryDirectory() as folder:
+        path = dhkin.save_robot(robot, Path(folder) / "random.yaml")
+        assert path.read_text(encoding="utf-8") == text
+        assert_same_robot(robot, load_robot(path))
+
+
+def test_tensor_parameters_are_written_as_their_values(tmp_path: Path) -> None:
+    """Scalar tensors (grad or float32 included) are written; they load as the same floats."""
+    robot = load_robot("planar3r")
+    a32 = torch.tensor([0.4, 0.3, 0.2], dtype=torch.float32)
+    calibrated = robot.replace(a=a32, d=torch.full((3,), 0.01, requires_grad=True))
+    again = load_robot(dhkin.save_robot(calibrated, tmp_path / "cal.yaml"))
+    assert [link.a for link in again.links] == [float(v) for v in a32]  # float32 values, exact
+    assert [link.d for link in again.links] == [float(torch.tensor(0.01))] * 3
+    q = torch.rand(4, 3, dtype=torch.float64)
+    torch.testing.assert_close(again.fk(q), calibrated.fk(q).detach(), rtol=0, atol=1e-15)
+
+
+def test_batched_robot_cannot_be_written(tmp_path: Path) -> None:
+    robot = load_robot("puma560")
+    batched = robot.replace(d=robot.d + torch.zeros(3, 1, dtype=torch.float64))
+    with pytest.raises(dhkin.InputValueError, match=r"robot\.links\[0\]\.d: .*shape \(3,\)"):
+        batched.to_yaml()
+    bases = torch.eye(4, dtype=torch.float64).expand(2, 4, 4)
+    with pytest.raises(dhkin.InputValueError, match=r"robot\.base: .*\(2, 4, 4\)"):
+        dhkin.save_robot(robot.replace(base=bases), tmp_path / "b.yaml")
+    assert list(tmp_path.iterdir()) == []  # nothing written, no temporary file left
+
+
+def test_save_is_atomic_and_keeps_the_old_file_on_failure(tmp_path: Path) -> None:
+    path = tmp_path / "arm.yaml"
+    dhkin.save_robot(load_robot("planar2r"), path)
+    os.chmod(path, 0o640)
+    dhkin.save_robot(load_robot("planar3r"), path)  # replaces the file, keeps its mode
+    assert load_robot(path).n == 3 and (path.stat().st_mode & 0o777) == 0o640
+    assert [p.name for p in tmp_path.iterdir()] == ["arm.yaml"]
+    with pytest.raises(OSError):
+        dhkin.save_robot(load_robot("planar2r"), tmp_path / "missing" / "arm.yaml")
+    assert load_robot(path).n == 3 and [p.name for p in tmp_path.iterdir()] == ["arm.yaml"]
+
+
+def test_save_robot_description_and_exports() -> None:
+    robot = load_robot("ur5")
+    text = robot.to_yaml(description="calibrated 2026-12-16")
+    assert yaml.safe_load(text)["description"] == "calibrated 2026-12-16"
+    assert dhkin.save_robot is dhkin.robots.save_robot
+    assert robot_from_dict(dhkin.robots.robot_to_dict(robot)).to_yaml() == robot.to_yaml()
+
+
+# --------------------------------------------------------------- replace() of the limits
+def test_replace_limits() -> None:
+    robot = load_robot("puma560")
+    r2 = robot.replace(
+        qlim=[(-1.0, 1.0), None, (-0.5, 0.5), None, (-2.0, 2.0), (-3.0, 3.0)],
+        qdlim=[1.0, 2.0, None, 4.0, 5.0, 6.0],
+        qddlim=torch.tensor([10.0, 20.0, 30.0, 40.0, 50.0, math.inf]),
+        radius=np.full(6, 0.02),
+    )
+    inf = math.inf
+    expected_qlim = [[-1, 1], [-inf, inf], [-0.5, 0.5], [-inf, inf], [-2, 2], [-3, 3]]
+    assert r2.qlim.tolist() == expected_qlim
+    assert [r2.links[i].qlim is None for i in range(6)] == [False, True, False, True, False, False]
+    assert r2.qdlim.tolist() == [1.0, 2.0, inf, 4.0, 5.0, 6.0] and r2.links[2].qdlim is None
+    assert r2.qddlim.tolist() == [10.0, 20.0, 30.0, 40.0, 50.0, inf]
+    assert r2.links[5].qddlim is None
+    assert r2.radius.tolist() == [0.02] * 6
+    # the rest of the table is unchanged, and the original robot too
+    assert torch.equal(r2.d, robot.d) and r2.joint_names == robot.joint_names
+    assert r2.configs == robot.configs and r2.qlim[0].tolist() != robot.qlim[0].tolist()
+    q = torch.rand(3, 6, dtype=torch.float64)
+    assert torch.equal(r2.fk(q), robot.fk(q))
+    assert r2.within_limits(torch.zeros(6, dtype=torch.float64))
+    assert not r2.within_limits(torch.full((6,), 1.5, dtype=torch.float64))
+    # the property forms go back in unchanged (inf rows are continuous joints / no limit)
+    r3 = r2.replace(qlim=r2.qlim, qdlim=r2.qdlim, qddlim=r2.qddlim, radius=r2.radius)
+    assert r3.to_yaml() == r2.to_yaml()
+
+
+@pytest.mark.parametrize(
+    ("changes", "match"),
+    [
+        ({"qlim": [(-1.0, 1.0), (1.0, 0.5)]}, r"^qlim\[1\]: expected finite lower < upper"),
+        ({"qlim": [(-1.0, 1.0), (0.0, math.inf)]}, r"^qlim\[1\]: expected finite lower"),
+        ({"qlim": [(-1.0, 1.0), "x"]}, r"^qlim\[1\]: expected a pair"),
+        ({"qlim": [(-1.0, 1.0)]}, r"^qlim: expected .* n = 2, got 1 entries"),
+        ({"qdlim": [1.0, 0.0]}, r"^qdlim\[1\]: expected a positive number or null"),
+        ({"qddlim": [-1.0, 1.0]}, r"^qddlim\[0\]: expected a positive number"),
+        ({"qdlim": 1.0}, r"^qdlim: expected n values"),
+        ({"radius": [0.1, -0.1]}, r"^radius\[1\]: expected a number >= 0"),
+        ({"radius": [0.1, 0.1, 0.1]}, r"^radius: expected n values with n = 2, got 3"),
+    ],
+)
+def test_replace_limits_validated(changes: dict[str, Any], match: str) -> None:
+    with pytest.raises(RobotTableError, match=match):
+        load_robot("planar2r").replace(**changes)
+
+
+def test_replace_unknown_field_lists_the_limits() -> None:
+    with pytest.raises(dhkin.InputValueError, match="qddlim") as info:
+        load_robot("planar2r").replace(qlims=[None, None])
+    assert "radius" in str(info.value)
