@@ -97,6 +97,42 @@ def test_obstacles_validate_and_store_tensors() -> None:
         Sphere([0.0, float("nan"), 0.0], 1.0)
 
 
+def test_obstacles_from_python_numbers_are_exact_float64() -> None:
+    s = Sphere([0.5, 0, 0.45], 0.1)  # the values of the issue: no detour through float32
+    assert s.center.dtype == s.radius.dtype == torch.float64
+    assert s.center.tolist() == [0.5, 0.0, 0.45] and s.radius.item() == 0.1
+    c = math.cos(0.3)
+    rot = [[c, -math.sin(0.3), 0.0], [math.sin(0.3), c, 0.0], [0.0, 0.0, 1.0]]
+    b = Box((0.1, 0.2, 0.3), [0.05, 0.15, 0.35], rotation=rot)
+    assert b.center.tolist() == [0.1, 0.2, 0.3] and b.half_extents.tolist() == [0.05, 0.15, 0.35]
+    assert b.rotation.dtype == torch.float64 and b.rotation.tolist() == rot
+    assert Box([0.1, 0.2, 0.3], [0.1] * 3).rotation.dtype == torch.float64
+    lo, hi = [0.35, -0.15, -0.1], [0.65, 0.15, 0.1]
+    b = Box.from_bounds(lo, hi)
+    assert b.center.tolist() == ((np.array(lo) + np.array(hi)) / 2).tolist()
+    assert b.half_extents.tolist() == ((np.array(hi) - np.array(lo)) / 2).tolist()
+    h = HalfSpace([0.0, 3.0, 4.0], 0.45)  # normalised in float64: (0, 0.6, 0.8), 0.45 / 5
+    assert h.normal.tolist() == (np.array([0.0, 3.0, 4.0]) / 5.0).tolist()
+    assert h.offset.item() == 0.45 / 5.0
+    assert HalfSpace([0, 0, 1], -0.45).offset.item() == -0.45  # integers too
+    assert Sphere([1, 2, 3], 1).center.dtype == torch.float64
+    # a NumPy float32 array keeps its (float32) values exactly, as float64
+    f32 = np.array([0.5, 0.0, 0.45], dtype=np.float32)
+    assert Sphere(f32, 0.1).center.tolist() == f32.astype(np.float64).tolist()
+    # tensors keep their dtype
+    assert Sphere(torch.zeros(3, dtype=torch.float32), torch.tensor(0.1)).radius.dtype == (
+        torch.float32
+    )
+    # the distance of a float64 query is exact in float64
+    d = segment_sphere_distance(
+        torch.tensor([0.5, 0.0, 0.0], dtype=torch.float64),
+        torch.tensor([0.5, 0.0, 0.0], dtype=torch.float64),
+        s.center,
+        s.radius,
+    )
+    assert d.item() == 0.45 - 0.1
+
+
 def test_textbook_values() -> None:
     p0 = torch.tensor([0.0, 0.0, 0.0], dtype=torch.float64)
     p1 = torch.tensor([1.0, 0.0, 0.0], dtype=torch.float64)
@@ -370,6 +406,164 @@ def test_self_collision_pairs_and_distance() -> None:
     assert bool(in_collision(arm3, torch.tensor([0.0, 2.2, 2.2]), [], self_collision=True))
 
 
+def brute_self_distance(
+    robot: dhkin.DHRobot, q: torch.Tensor, pairs: list[tuple[int, int]], k: int = 41
+) -> np.ndarray:
+    """(S, P) self distances from k points per link segment (NumPy; >= the exact value and
+    within about half a point spacing of it)."""
+    o = robot.fk_all(q.reshape(-1, robot.n))[..., :3, 3].numpy()  # (S, n + 1, 3)
+    t = np.linspace(0.0, 1.0, k)[:, None]
+    pts = o[:, :-1, None] + t * (o[:, 1:, None] - o[:, :-1, None])  # (S, n, k, 3)
+    r = robot.radius.numpy()
+    cols = []
+    for i, j in pairs:
+        gap = np.linalg.norm(pts[:, i, :, None] - pts[:, j, None, :], axis=-1)
+        cols.append(gap.min(axis=(-1, -2)) - r[i] - r[j])
+    return np.stack(cols, axis=-1)
+
+
+def chain3(middle: float, radius: float = 0.03) -> dhkin.DHRobot:
+    """A planar 3R arm whose middle link has length ``middle``."""
+    return dhkin.DHRobot(
+        [dhkin.Revolute(a=a, qlim=(-PI, PI), radius=radius) for a in (0.5, middle, 0.5)]
+    )
+
+
+def test_adjacency_rule_short_links_and_margin() -> None:
+    # capsules 1 and 3 are adjacent exactly when the middle link is no longer than r1 + r3
+    assert self_collision_pairs(chain3(0.059)) == []
+    assert self_collision_pairs(chain3(0.061)) == [(0, 2)]
+    assert self_collision_pairs(chain3(0.061), margin=0.002) == []  # the margin widens both
+    # a short middle link: folding link 3 back is the joint itself, not a collision
+    folded = torch.tensor([0.0, PI / 2, PI / 2])
+    assert not bool(in_collision(chain3(0.05), folded, [], self_collision=True))
+    # a long one: link 3 folded back onto link 1 collides
+    assert bool(in_collision(chain3(0.2), torch.tensor([0.0, 2.9, 0.2]), [], self_collision=True))
+    # a prismatic link counts at its shortest extension (a quill sliding through the link)
+    quill = dhkin.DHRobot(
+        [
+            dhkin.Revolute(a=0.3, qlim=(-1.0, 1.0), radius=0.05),
+            dhkin.Prismatic(qlim=(0.0, 0.2), radius=0.02),
+            dhkin.Revolute(d=0.1, qlim=(-1.0, 1.0), radius=0.02),
+        ]
+    )
+    assert self_collision_pairs(quill) == []
+    assert self_collision_pairs(quill, qlim=[(-1.0, 1.0), (0.1, 0.2), (-1.0, 1.0)]) == [(0, 2)]
+    assert self_collision_pairs(dhkin.load_robot("scara")) == [(0, 2), (0, 3)]
+    # the tool capsule takes part with its own radius
+    tool = torch.eye(4, dtype=torch.float64)
+    tool[0, 3] = 0.3
+    arm = dhkin.DHRobot([dhkin.Revolute(a=a, radius=0.03) for a in (0.5, 0.05)], tool=tool)
+    assert self_collision_pairs(arm, tool_radius=0.03) == []  # 0.05 <= 0.03 + 0.03
+    assert self_collision_pairs(arm, tool_radius=0.01) == [(0, 2)]  # 0.05 > 0.03 + 0.01
+
+
+PANDA_PAIRS = [
+    (0, 3), (0, 4), (0, 5), (0, 6), (1, 3), (1, 4), (1, 5), (1, 6), (2, 5), (2, 6), (3, 5), (3, 6)
+]  # fmt: skip
+"""By hand: link lengths 0.333, 0, 0.316, 0.0825, 0.3928, 0, 0.1385 m; radii 0.08 .. 0.05 m. The
+elbow offset (0.0825 m, capsule 3) joins capsules 2 and 4 (0.07 + 0.06 m)."""
+
+
+def test_panda_is_free_in_nominal_and_most_random_configurations() -> None:
+    panda = dhkin.load_robot("panda")
+    assert self_collision_pairs(panda) == PANDA_PAIRS
+    for name in panda.configs:  # qz (joint 4 outside its limits) and qr
+        q = panda.config(name)
+        assert not bool(in_collision(panda, q, [], self_collision=True)), name
+        assert float(self_distance(panda, q).min()) > 0.1
+        assert brute_self_distance(panda, q, PANDA_PAIRS).min() > 0.1
+    lim = panda.qlim
+    u = torch.rand(1000, 7, generator=torch.Generator().manual_seed(0), dtype=torch.float64)
+    q = lim[:, 0] + u * (lim[:, 1] - lim[:, 0])
+    hit = in_collision(panda, q, [], self_collision=True)
+    assert float(hit.double().mean()) <= 0.1  # measured: 2.1 % of these collide
+    ref = brute_self_distance(panda, q[:400], PANDA_PAIRS)  # independent of the kernels
+    assert float((ref.min(axis=-1) > 0).mean()) >= 0.9
+    ds = self_distance(panda, q[:400]).numpy()
+    assert (ref >= ds - 1e-9).all() and (ref <= ds + 0.01).all()
+    sure = np.abs(ref.min(axis=-1)) > 0.01
+    assert np.array_equal(hit[:400].numpy()[sure], (ref.min(axis=-1) <= 0)[sure])
+
+
+def test_folded_links_still_collide() -> None:
+    panda = dhkin.load_robot("panda")
+    # leaning forward (q2 = 1.7) with the elbow folded (q4 = -3.0): the forearm comes back into
+    # the base column
+    folded = torch.tensor([0.0, 1.7, 0.0, -3.0, 0.0, 0.5, 0.0], dtype=torch.float64)
+    assert bool(panda.within_limits(folded))
+    assert bool(in_collision(panda, folded, [], self_collision=True))
+    ref = brute_self_distance(panda, folded, PANDA_PAIRS)[0]
+    assert ref[PANDA_PAIRS.index((0, 4))] < -0.1  # links 1 and 5 overlap by over 10 cm
+    assert float(self_distance(panda, folded).min()) == pytest.approx(ref.min(), abs=0.01)
+    # the same elbow fold, upright and with the wrist bent away as in qr: free
+    upright = torch.tensor([0.0, 0.0, 0.0, -3.0, 0.0, 2.5, 0.0], dtype=torch.float64)
+    assert not bool(in_collision(panda, upright, [], self_collision=True))
+    # the UR5 with its elbow folded shut, and the planar 3R folded onto itself
+    ur5 = dhkin.load_robot("ur5")
+    q = torch.tensor([0.0, -1.0, 3.0, 0.0, 1.0, 0.0], dtype=torch.float64)
+    assert bool(in_collision(ur5, q, [], self_collision=True))
+    assert brute_self_distance(ur5, q, self_collision_pairs(ur5)).min() < 0
+    arm = dhkin.load_robot("planar3r")
+    q = torch.tensor([0.0, 2.6, 2.6], dtype=torch.float64)
+    assert bool(in_collision(arm, q, [], self_collision=True))
+    assert brute_self_distance(arm, q, [(0, 2)]).min() < 0
+
+
+@pytest.mark.parametrize("name", dhkin.list_robots())
+def test_builtin_nominal_configurations_are_free(name: str) -> None:
+    robot = dhkin.load_robot(name)
+    pairs = self_collision_pairs(robot)
+    for key in robot.configs:
+        q = robot.config(key)
+        if not bool(robot.within_limits(q)):
+            continue  # stanford qz retracts the prismatic joint below its limit, into the wrist
+        assert not bool(in_collision(robot, q, [], self_collision=True)), key
+        if pairs:
+            assert brute_self_distance(robot, q, pairs).min() > 0, key
+
+
+def test_self_collision_pairs_argument() -> None:
+    panda = dhkin.load_robot("panda")
+    folded = torch.tensor([0.0, 1.7, 0.0, -3.0, 0.0, 0.5, 0.0], dtype=torch.float64)
+    q = torch.stack((folded, panda.config("qr")))
+    assert in_collision(panda, q, [], self_collision_pairs=[(0, 4)]).tolist() == [True, False]
+    assert in_collision(panda, q, [], self_collision_pairs=[(1, 3)]).tolist() == [False, False]
+    assert in_collision(panda, q, [], self_collision=True, self_collision_pairs=[]).tolist() == [
+        False,
+        False,
+    ]
+    # the pair the default rule skips is still available explicitly: the elbow always touches
+    assert in_collision(panda, q, [], self_collision_pairs=[(4, 2)]).tolist() == [True, True]
+    assert torch.equal(
+        self_distance(panda, q, pairs=[(0, 4)])[..., 0], self_distance(panda, q)[..., 1]
+    )
+    model = CollisionModel(panda, [], self_collision_pairs=torch.tensor([[0, 4]]))
+    assert model.pairs == [(0, 4)] and model.valid(q).tolist() == [False, True]
+    for bad in ([(0, 0)], [(0, 7)], [(0, 1, 2)], [(0.0, 1)], "ab", 3):
+        with pytest.raises(InputValueError, match="self_collision_pairs"):
+            in_collision(panda, q, [], self_collision_pairs=bad)  # type: ignore[arg-type]
+        with pytest.raises(InputValueError, match="pairs"):
+            self_distance(panda, q, pairs=bad)  # type: ignore[arg-type]
+    # with the tool capsule, index n is the tool
+    assert in_collision(panda, q, [], self_collision_pairs=[(0, 7)], tool_radius=0.05).shape == (2,)
+
+
+def test_closest_names_the_pair_and_its_distance() -> None:
+    panda = dhkin.load_robot("panda")
+    folded = torch.tensor([0.0, 1.7, 0.0, -3.0, 0.0, 0.5, 0.0], dtype=torch.float64)
+    floor = HalfSpace([0.0, 0.0, 1.0], -0.2)
+    model = CollisionModel(panda, [Sphere([5.0, 0.0, 0.0], 0.1), floor], self_collision=True)
+    d, what = model.closest(folded)
+    assert what == "self-collision of links 1 and 5"
+    assert d == pytest.approx(float(self_distance(panda, folded).min()), abs=1e-12)
+    assert model.clearance(folded).item() == pytest.approx(d / 2, abs=1e-12)  # halved inside
+    low = torch.tensor([0.0, 1.7, 0.0, -0.5, 0.0, 1.0, 0.0], dtype=torch.float64)
+    d, what = model.closest(low)
+    assert what == "link 7 and obstacle 1"
+    assert d == pytest.approx(float(distance(panda, low, [floor]).min()), abs=1e-12)
+
+
 def test_collision_model_agrees_with_distance() -> None:
     robot = seed_puma()
     obs = [
@@ -385,8 +579,9 @@ def test_collision_model_agrees_with_distance() -> None:
         torch.rand(500, 6, generator=torch.Generator().manual_seed(3), dtype=torch.float64) * 2 - 1
     ) * 2.5
     model = CollisionModel(robot, obs, margin=0.01, self_collision=True)
+    assert model.pairs == self_collision_pairs(robot, margin=0.01) == self_collision_pairs(robot)
     d = distance(robot, q, obs).flatten(-2).amin(dim=-1) - 0.01
-    ds = (self_distance(robot, q) - 0.01).amin(dim=-1) / 2
+    ds = (self_distance(robot, q, pairs=model.pairs) - 0.01).amin(dim=-1) / 2
     ref = torch.minimum(d, ds)
     for eb in (math.inf, 0.05):
         c = model.clearance(q, exact_below=eb)

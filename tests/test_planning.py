@@ -19,7 +19,16 @@ import torch
 
 import dhkin
 from dhkin.errors import InputShapeError, InputValueError
-from dhkin.planning import Box, HalfSpace, PlanResult, Sphere, plan, self_distance
+from dhkin.planning import (
+    Box,
+    HalfSpace,
+    PlanResult,
+    Sphere,
+    distance,
+    in_collision,
+    plan,
+    self_distance,
+)
 
 PI = math.pi
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "planning.md"
@@ -160,6 +169,74 @@ def test_self_collision_is_avoided() -> None:
     )
     assert bool((self_distance(arm, dense) > 0).all())
     assert brute_clearance(arm, res.path, [ball]) > 0
+
+
+def dense(path: torch.Tensor, k: int = 200) -> torch.Tensor:
+    """The straight segments of a path, k samples each."""
+    s = torch.linspace(0, 1, k, dtype=path.dtype)[:, None]
+    return torch.cat([a + s * (b - a) for a, b in itertools.pairwise(path)])
+
+
+def test_panda_plans_around_its_own_links() -> None:
+    panda = dhkin.load_robot("panda")
+    qs = torch.tensor([2.78, -0.25, -0.72, -2.97, -1.14, 1.52, -1.15], dtype=torch.float64)
+    qg = torch.tensor([0.78, 1.11, 1.38, -3.05, 0.49, 1.47, -0.91], dtype=torch.float64)
+    line = dense(torch.stack((qs, qg)), 100)
+    hits = in_collision(panda, line, [], self_collision=True)
+    assert not hits[0] and not hits[-1] and hits.any()  # the straight motion folds into itself
+    res = plan(panda, qs, qg, [], self_collision=True, seed=0, time_limit=3.0)
+    assert res.success, res.reason
+    assert float(self_distance(panda, dense(res.path)).min()) > 0
+    assert float(self_distance(panda, res.trajectory.q).min()) > 0  # type: ignore[union-attr]
+    # from the ready pose over a floor: the Panda's nominal pose is a valid start
+    floor = HalfSpace([0.0, 0.0, 1.0], -0.1)
+    qg = torch.tensor([1.2, 0.6, 0.3, -1.5, 0.2, 2.5, 0.0], dtype=torch.float64)
+    res = plan(panda, panda.config("qr"), qg, [floor], self_collision=True, seed=0)
+    assert res.success, res.reason
+
+
+def test_self_collision_pairs_keyword() -> None:
+    arm = dhkin.DHRobot([dhkin.Revolute(a=0.5, qlim=(-PI, PI), radius=0.02) for _ in range(3)])
+    qs = torch.tensor([0.5, -2.0, 0.3], dtype=torch.float64)
+    folded = torch.tensor([0.0, 2.6, 2.6], dtype=torch.float64)  # link 3 lies on link 1
+    res = plan(arm, qs, folded, [], self_collision_pairs=[(0, 2)], seed=0)
+    assert res.reason.startswith("goal in collision (self-collision of links 1 and 3")
+    assert plan(arm, qs, folded, [], self_collision=True, self_collision_pairs=[], seed=0).success
+    with pytest.raises(InputValueError, match="self_collision_pairs"):
+        plan(arm, qs, folded, [], self_collision_pairs=[(0, 3)])
+    # a pair list is kept along the whole path, not only at its ends
+    qg = torch.tensor([-0.8, 2.4, 1.2], dtype=torch.float64)
+    ball = Sphere([0.0, -0.6, 0.0], 0.15)
+    res = plan(arm, qs, qg, [ball], self_collision_pairs=[(0, 2)], seed=0)
+    assert res.success and bool((self_distance(arm, dense(res.path), pairs=[(0, 2)]) > 0).all())
+
+
+def reported(reason: str) -> float:
+    m = re.search(r"clearance (\S+) m with margin", reason)
+    assert m is not None, reason
+    return float(m.group(1))
+
+
+def test_collision_reason_reports_the_signed_distance() -> None:
+    arm = dhkin.DHRobot([dhkin.Revolute(a=0.5, qlim=(-PI, PI), radius=0.02) for _ in range(3)])
+    qs = torch.tensor([0.5, -2.0, 0.3], dtype=torch.float64)
+    folded = torch.tensor([0.0, 2.6, 2.6], dtype=torch.float64)
+    ref = float(self_distance(arm, folded).min())  # about -0.0277 m
+    for margin in (0.0, 0.01):
+        res = plan(arm, folded, qs, [], self_collision=True, margin=margin, seed=0)
+        assert res.reason.startswith("start in collision (self-collision of links 1 and 3")
+        assert reported(res.reason) == pytest.approx(ref, rel=1e-3)  # not half of it
+    panda = dhkin.load_robot("panda")
+    bad = torch.tensor([0.0, 1.7, 0.0, -3.0, 0.0, 0.5, 0.0], dtype=torch.float64)
+    res = plan(panda, panda.config("qr"), bad, [], self_collision=True, seed=0)
+    assert res.reason.startswith("goal in collision (self-collision of links 1 and 5")
+    assert reported(res.reason) == pytest.approx(float(self_distance(panda, bad).min()), rel=1e-3)
+    # obstacles: the same number as distance(), with the link and the obstacle named
+    robot = planar2r()
+    q = torch.tensor([0.0, 0.0], dtype=torch.float64)
+    res = plan(robot, torch.tensor([2.0, 0.0]), q, [BALL, BOX], margin=0.01, seed=0)
+    assert res.reason.startswith("goal in collision (link 1 and obstacle 1")
+    assert reported(res.reason) == pytest.approx(float(distance(robot, q, [BOX]).min()), rel=1e-3)
 
 
 def test_tool_capsule() -> None:
@@ -303,6 +380,54 @@ def test_trajectory_follows_path_within_limits() -> None:
     # velocities are the derivative of the positions
     fd = (tr.q[2:] - tr.q[:-2]) / (tr.t[2:] - tr.t[:-2])[:, None]
     assert torch.allclose(fd, tr.qd[1:-1], atol=5e-3)
+
+
+def test_qdlim_fills_joints_without_table_limits() -> None:
+    links = [
+        dhkin.Revolute(a=0.5, qlim=(-PI, PI), radius=0.03, qdlim=1.5, qddlim=3.0),
+        dhkin.Revolute(a=0.5, qlim=(-PI, PI), radius=0.03),  # no table limits
+    ]
+    robot = dhkin.DHRobot(links)
+    qs = torch.tensor([1.0, -1.0], dtype=torch.float64)
+    qg = torch.tensor([2.0, 1.0], dtype=torch.float64)
+
+    def duration(**kw: object) -> float:
+        res = plan(robot, qs, qg, [], seed=0, **kw)  # type: ignore[arg-type]
+        assert res.success and len(res.path) == 2
+        return float(res.trajectory.duration)  # type: ignore[union-attr]
+
+    # one rest-to-rest quintic: T = max(15/8 |dq| / qdlim, sqrt(10/sqrt(3) |dq| / qddlim))
+    def quintic(vmax: list[float], amax: list[float]) -> float:
+        dq = (qg - qs).abs().tolist()
+        return max(
+            max(15 / 8 * d / v, math.sqrt(10 / math.sqrt(3) * d / a))
+            for d, v, a in zip(dq, vmax, amax, strict=True)
+        )
+
+    assert duration() == pytest.approx(quintic([1.5, 1.0], [3.0, 2.0]))  # defaults 1 and 2
+    assert duration(qdlim=0.5) == pytest.approx(quintic([1.5, 0.5], [3.0, 2.0]))
+    assert duration(qdlim=[9.0, 0.4], qddlim=0.1) == pytest.approx(
+        quintic([1.5, 0.4], [3.0, 0.1])
+    )  # joint 1 keeps its table limits
+    assert duration(qdlim=torch.tensor([9.0, 0.4])) == pytest.approx(
+        quintic([1.5, 0.4], [3.0, 2.0])
+    )
+    with pytest.warns(DeprecationWarning, match="default_qdlim is deprecated, use qdlim"):
+        old = duration(default_qdlim=0.5)
+    assert old == duration(qdlim=0.5)
+    with pytest.warns(DeprecationWarning, match="default_qddlim is deprecated, use qddlim"):
+        old = duration(default_qddlim=0.1)
+    assert old == duration(qddlim=0.1)
+    with pytest.raises(InputValueError, match="qdlim, default_qdlim"):
+        duration(qdlim=0.5, default_qdlim=0.5)
+    with pytest.raises(InputValueError, match="qddlim, default_qddlim"):
+        duration(qddlim=0.5, default_qddlim=0.5)
+    with pytest.raises(InputValueError, match="qdlim"):
+        duration(qdlim=0.0)
+    with pytest.raises(InputValueError, match="qddlim"):
+        duration(qddlim=[1.0, float("inf")])
+    with pytest.raises(InputShapeError, match="qdlim"):
+        duration(qdlim=[1.0, 2.0, 3.0])
 
 
 # --------------------------------------------------------------------------------- docs

@@ -10,11 +10,22 @@ optional tool capsule (``tool_radius``) spans the origin of frame ``n`` and the 
 
 Distances are signed (m): positive when separated, ``<= 0`` on contact or overlap, as defined
 in :mod:`dhkin.planning.geometry`.
+
+Self-collision. Capsules ``i < j`` are *adjacent*, and not checked against each other, when the
+links between them, each at its shortest over its joint range, add up to no more than
+``r_i + r_j + margin``: their facing end points are then within the sum of the radii (and the
+margin) of each other in some or every configuration *by construction*, so a check would only
+report the joint that connects them. Consecutive capsules (which share a joint) are the case of
+no link between. A short link counts as a joint: the Panda's 0.0825 m elbow offset joins its
+upper arm and forearm. A prismatic link counts at its shortest extension, as a quill that slides
+through the link before it (the SCARA). Every other pair is checked
+(:func:`self_collision_pairs`); ``pairs=`` / ``self_collision_pairs=`` replace that list.
 """
 
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Sequence
 
 import torch
@@ -192,6 +203,10 @@ def _scalar(value: object, name: str) -> float:
     return float(value)  # type: ignore[arg-type]
 
 
+def _limits(robot: DHRobot, qlim: object) -> list[list[float]]:
+    return robot.qlim.tolist() if qlim is None else torch.as_tensor(qlim).tolist()
+
+
 def _link_lengths(robot: DHRobot, qlim: object = None) -> list[float]:
     """Largest possible length of each link segment (m) over the joint range.
 
@@ -199,7 +214,7 @@ def _link_lengths(robot: DHRobot, qlim: object = None) -> list[float]:
         robot: The robot (unbatched parameters).
         qlim: Optional (n, 2) limits replacing ``robot.qlim`` (for prismatic joints).
     """
-    lim = robot.qlim.tolist() if qlim is None else torch.as_tensor(qlim).tolist()
+    lim = _limits(robot, qlim)
     out = []
     for i, link in enumerate(robot.links):
         a, d = _scalar(link.a, "a"), _scalar(link.d, "d")
@@ -212,33 +227,109 @@ def _link_lengths(robot: DHRobot, qlim: object = None) -> list[float]:
     return out
 
 
+def _shortest_lengths(robot: DHRobot, qlim: object = None) -> list[float]:
+    """Smallest possible length of each link segment (m) over the joint range.
+
+    A revolute link has one length; a prismatic link is shortest where ``d + offset + q`` is
+    nearest zero inside its limits.
+    """
+    lim = _limits(robot, qlim)
+    out = []
+    for i, link in enumerate(robot.links):
+        a, d = _scalar(link.a, "a"), _scalar(link.d, "d")
+        if link.revolute:
+            dd = abs(d)
+        else:
+            off = _scalar(link.offset, "offset")
+            lo, hi = d + off + lim[i][0], d + off + lim[i][1]
+            dd = 0.0 if lo <= 0.0 <= hi else min(abs(lo), abs(hi))
+        out.append(math.hypot(a, dd))
+    return out
+
+
 def self_collision_pairs(
-    robot: DHRobot, *, tool_radius: float | None = None
+    robot: DHRobot,
+    *,
+    tool_radius: float | None = None,
+    margin: float = 0.0,
+    qlim: object = None,
 ) -> list[tuple[int, int]]:
     """Capsule pairs that are checked for self-collision (0-based capsule indices).
 
-    Two capsules are *adjacent*, and skipped, when they are consecutive or when every capsule
-    between them has zero length (a ball at a joint): they then share an end point and always
-    touch. All other pairs are returned.
+    Capsules ``i < j`` are *adjacent*, and skipped, when the links between them, each at its
+    shortest, add up to at most ``r_i + r_j + margin``: their facing end points are then that
+    close by construction (consecutive capsules share a joint; a short link such as the
+    Panda's 0.0825 m elbow offset acts as a joint; a prismatic link counts at its shortest
+    extension). All other pairs are returned. Links folded onto each other across a longer link
+    are checked. See :mod:`dhkin.planning.collision`.
 
     Args:
-        robot: The robot.
-        tool_radius: Whether a tool capsule (index ``n``) is part of the model.
+        robot: The robot (unbatched D-H parameters).
+        tool_radius: Radius of the tool capsule (index ``n``) if it is part of the model (m).
+        margin: The clearance that will be required (m); it widens the adjacency test as it
+            widens the capsules.
+        qlim: Optional (n, 2) limits replacing ``robot.qlim`` (for prismatic joints).
 
     Returns:
         Pairs ``(i, j)`` with ``i < j``.
+
+    Example:
+        >>> import dhkin
+        >>> from dhkin.planning import self_collision_pairs
+        >>> self_collision_pairs(dhkin.load_robot("panda"))[:4]
+        [(0, 3), (0, 4), (0, 5), (0, 6)]
     """
-    lengths = _link_lengths(robot)
+    lengths = _shortest_lengths(robot, qlim)
+    radii = robot.radius.tolist()
     if tool_radius is not None:
         tp = robot.tool[..., :3, 3] if robot.tool is not None else torch.zeros(3)
         lengths.append(float(tp.detach().norm()))
+        radii.append(float(tool_radius))
     m = len(lengths)
     pairs = []
     for i in range(m):
         for j in range(i + 2, m):
-            if any(lengths[k] > 1e-9 for k in range(i + 1, j)):
+            if math.fsum(lengths[i + 1 : j]) > radii[i] + radii[j] + margin:
                 pairs.append((i, j))
     return pairs
+
+
+def _check_pairs(pairs: object, m: int, name: str) -> list[tuple[int, int]]:
+    """Validate a capsule pair list: pairs of distinct indices in ``[0, m)``.
+
+    Args:
+        pairs: A sequence of index pairs (or an (k, 2) integer array or tensor).
+        m: Number of capsules.
+        name: Argument name used in error messages.
+
+    Returns:
+        The pairs as a list of ``(int, int)`` tuples.
+    """
+    if isinstance(pairs, torch.Tensor):
+        pairs = pairs.tolist()
+    try:
+        items = list(pairs)  # type: ignore[call-overload]
+    except TypeError:
+        raise InputValueError(
+            f"{name}: expected a sequence of capsule index pairs, got {type(pairs).__name__}"
+        ) from None
+    out = []
+    for k, p in enumerate(items):
+        try:
+            i, j = (operator.index(v) for v in p)
+        except (TypeError, ValueError):
+            raise InputValueError(
+                f"{name}[{k}]: expected a pair of integer capsule indices, got {p!r}"
+            ) from None
+        if not (0 <= i < m and 0 <= j < m) or i == j:
+            raise InputValueError(
+                f"{name}[{k}]: expected two different capsule indices in [0, {m}), got ({i}, {j})"
+            )
+        out.append((i, j))
+    return out
+
+
+_default_pairs = self_collision_pairs
 
 
 def self_distance(
@@ -254,14 +345,25 @@ def self_distance(
     Args:
         robot: The robot.
         q: Joint values, (..., n) rad or m.
-        pairs: Capsule index pairs; default :func:`self_collision_pairs`.
+        pairs: Capsule index pairs (0-based); default :func:`self_collision_pairs`.
         tool_radius: Radius of an optional tool capsule (m).
         check: Check q for NaN and Inf.
 
     Returns:
         (..., n_pairs) signed distances in m (segment distance minus both radii).
+
+    Example:
+        >>> import dhkin
+        >>> from dhkin.planning import self_distance
+        >>> panda = dhkin.load_robot("panda")
+        >>> round(float(self_distance(panda, panda.config("qr")).min()), 3)
+        0.166
     """
-    prs = list(self_collision_pairs(robot, tool_radius=tool_radius) if pairs is None else pairs)
+    m = robot.n + (tool_radius is not None)
+    if pairs is None:
+        prs = _default_pairs(robot, tool_radius=tool_radius)
+    else:
+        prs = _check_pairs(pairs, m, "pairs")
     p0, p1, r = link_capsules(robot, q, tool_radius=tool_radius, check=check)
     if not prs:
         return p0.new_zeros((*p0.shape[:-2], 0))
@@ -283,6 +385,7 @@ def in_collision(
     *,
     margin: float = 0.0,
     self_collision: bool = False,
+    self_collision_pairs: Sequence[tuple[int, int]] | None = None,
     tool_radius: float | None = None,
     check: bool = True,
 ) -> Tensor:
@@ -294,7 +397,9 @@ def in_collision(
         obstacles: An obstacle or a sequence of them.
         margin: Required clearance in m: a distance ``<= margin`` counts as a collision.
         self_collision: Also check the non-adjacent capsule pairs of
-            :func:`self_collision_pairs` against each other.
+            :func:`self_collision_pairs` (with this ``margin``) against each other.
+        self_collision_pairs: Capsule index pairs (0-based) to check instead of the default
+            ones; giving them turns the self-collision check on (``[]``: no pairs).
         tool_radius: Radius of an optional tool capsule (m).
         check: Check q for NaN and Inf.
 
@@ -304,7 +409,12 @@ def in_collision(
     with torch.no_grad():
         d = distance(robot, q, obstacles, tool_radius=tool_radius, check=check)
         hit = (d <= margin).flatten(-2).any(dim=-1)
-        if self_collision:
-            ds = self_distance(robot, q, tool_radius=tool_radius, check=False)
+        if self_collision or self_collision_pairs is not None:
+            if self_collision_pairs is None:
+                prs = _default_pairs(robot, tool_radius=tool_radius, margin=margin)
+            else:
+                m = robot.n + (tool_radius is not None)
+                prs = _check_pairs(self_collision_pairs, m, "self_collision_pairs")
+            ds = self_distance(robot, q, pairs=prs, tool_radius=tool_radius, check=False)
             hit = hit | (ds <= margin).any(dim=-1)
     return hit

@@ -65,11 +65,16 @@ ArrayLike = Tensor | np.ndarray | Sequence[Any] | float
 # --------------------------------------------------------------------------------------------
 
 
+_FLOAT64 = torch.empty((), dtype=torch.float64)
+
+
 def _param(x: object, name: str, shape: tuple[int, ...]) -> Tensor:
-    """An obstacle field as a float tensor of exactly ``shape`` (float64 unless a tensor)."""
-    t = as_float_tensor(x, name)
-    if not isinstance(x, torch.Tensor):
-        t = t.to(torch.float64)
+    """An obstacle field as a float tensor of exactly ``shape`` (float64 unless a tensor).
+
+    Python numbers and sequences are converted straight to float64 (never through float32), so
+    ``0.45`` is stored as the double ``0.45``; a NumPy float array keeps its values exactly.
+    """
+    t = as_float_tensor(x, name, like=None if isinstance(x, torch.Tensor) else _FLOAT64)
     if tuple(t.shape) != shape:
         want = "a scalar" if not shape else f"shape {shape}"
         raise InputShapeError(f"{name}: expected {want}, got shape {tuple(t.shape)}")

@@ -9,13 +9,15 @@ cost a few dozen tensor operations.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import torch
 
 from ..dh import DHRobot
 from . import _kernels as kern
-from .collision import Obstacles, _link_lengths, _obstacle_list, self_collision_pairs
+from .collision import Obstacles, _check_pairs, _link_lengths, _obstacle_list
+from .collision import self_collision_pairs as _default_pairs
 from .geometry import Box, HalfSpace, Sphere
 
 __all__ = ["CollisionModel"]
@@ -38,15 +40,20 @@ class CollisionModel:
 
     The *clearance* of a configuration is ``min(d_env - margin, (d_self - margin) / 2)`` over
     all capsule-obstacle distances ``d_env`` (and self-collision pairs ``d_self`` if enabled),
-    in m; the configuration is valid exactly when it is positive. :meth:`motion_bound` bounds
-    how far any capsule point moves along a straight joint motion, hence how much the
-    clearance can change: this is what certifies whole edges in the planner.
+    in m; the configuration is valid exactly when it is positive. (A self pair's distance is
+    halved because both of its capsules move: the bound of :meth:`motion_bound` then holds for
+    it too.) :meth:`closest` reports the unhalved signed distance and what it is between.
+    :meth:`motion_bound` bounds how far any capsule point moves along a straight joint motion,
+    hence how much the clearance can change: this is what certifies whole edges in the planner.
 
     Args:
         robot: The robot (unbatched D-H parameters).
         obstacles: An obstacle or a sequence of them.
         margin: Required clearance (m).
-        self_collision: Include the pairs of :func:`~dhkin.planning.self_collision_pairs`.
+        self_collision: Include the pairs of :func:`~dhkin.planning.self_collision_pairs`
+            (for this ``margin`` and ``qlim``).
+        self_collision_pairs: Capsule index pairs (0-based) to check instead; giving them turns
+            the self-collision check on (``[]``: none).
         tool_radius: Radius of an optional tool capsule (m).
         dtype: Dtype of the computation.
         qlim: Optional (n, 2) joint limits replacing ``robot.qlim`` for the motion bound
@@ -68,6 +75,7 @@ class CollisionModel:
         *,
         margin: float = 0.0,
         self_collision: bool = False,
+        self_collision_pairs: Sequence[tuple[int, int]] | None = None,
         tool_radius: float | None = None,
         dtype: torch.dtype = torch.float64,
         qlim: object = None,
@@ -81,6 +89,10 @@ class CollisionModel:
         sph = [o for o in obs if isinstance(o, Sphere)]
         box = [o for o in obs if isinstance(o, Box)]
         hs = [o for o in obs if isinstance(o, HalfSpace)]
+        # obstacle index of each distance column of clearance (spheres, half-spaces, boxes)
+        self._columns = [
+            i for kind in (Sphere, HalfSpace, Box) for i, o in enumerate(obs) if isinstance(o, kind)
+        ]
         self._sphere: tuple[Tensor, Tensor] | None = None
         if sph:
             radii = torch.stack([o.radius.detach().to(dtype) for o in sph])
@@ -99,8 +111,18 @@ class CollisionModel:
         r = torch.tensor([link.radius for link in robot.links], dtype=dtype)
         if tool_radius is not None:
             r = torch.cat((r, r.new_tensor([float(tool_radius)])))
+        self._radius = r
         self._r = (r + self.margin).unsqueeze(-1)  # (m, 1)
-        self.pairs = self_collision_pairs(robot, tool_radius=tool_radius) if self_collision else []
+        if self_collision_pairs is not None:
+            m = robot.n + (tool_radius is not None)
+            self.pairs = _check_pairs(self_collision_pairs, m, "self_collision_pairs")
+        elif self_collision:
+            self.pairs = _default_pairs(
+                robot, tool_radius=tool_radius, margin=self.margin, qlim=qlim
+            )
+        else:
+            self.pairs = []
+        """The self-collision pairs checked, 0-based capsule indices."""
         if self.pairs:
             self._pi = torch.tensor([p[0] for p in self.pairs])
             self._pj = torch.tensor([p[1] for p in self.pairs])
@@ -175,6 +197,56 @@ class CollisionModel:
                 ds = kern.seg_seg(p0[..., i], p1[..., i], p0[..., j], p1[..., j])
                 best = torch.minimum(best, 0.5 * (ds - self._pr).amin(dim=-1))
         return best.reshape(batch)
+
+    def closest(self, q: Tensor) -> tuple[float, str]:
+        """The smallest signed distance at one configuration, and what it is between.
+
+        Args:
+            q: Joint values, (n,) in the model's dtype.
+
+        Returns:
+            ``(d, what)``: the smallest capsule-obstacle or self-pair distance in m (without the
+            margin, as :func:`~dhkin.planning.distance` and
+            :func:`~dhkin.planning.self_distance` give it), and a description such as
+            ``"link 2 and obstacle 0"`` or ``"self-collision of links 3 and 5"`` (links
+            1-based, the tool capsule ``"tool"``; obstacles 0-based in the given order);
+            ``(inf, "nothing")`` for an empty model.
+        """
+
+        def link(k: int) -> str:
+            return "tool" if k == self.robot.n else f"link {k + 1}"
+
+        best, what = math.inf, "nothing"
+        with torch.no_grad():
+            p0, p1 = self._segments(q.reshape(1, self.robot.n))
+            if self._columns:
+                a, b = p0.unsqueeze(-1), p1.unsqueeze(-1)
+                parts = []
+                if self._sphere is not None:
+                    parts.append(kern.seg_sphere(a, b, *self._sphere))
+                if self._half is not None:
+                    parts.append(kern.seg_halfspace(a, b, *self._half))
+                if self._box is not None:
+                    parts.append(self._box_distance(a, b, math.inf))
+                d = (torch.cat(parts, dim=-1) - self._radius.unsqueeze(-1))[0]  # (m, O)
+                k = int(d.argmin())
+                ci, co = divmod(k, d.shape[-1])
+                best, what = float(d[ci, co]), f"{link(ci)} and obstacle {self._columns[co]}"
+            if self.pairs:
+                i, j = self._pi, self._pj
+                ds = kern.seg_seg(p0[..., i], p1[..., i], p0[..., j], p1[..., j])[0]
+                ds = ds - (self._radius[i] + self._radius[j])
+                k = int(ds.argmin())
+                if float(ds[k]) < best:
+                    pi, pj = self.pairs[k]
+                    best = float(ds[k])
+                    names = sorted((pi + 1, pj + 1))
+                    what = (
+                        f"self-collision of link {names[0]} and the tool"
+                        if names[1] > self.robot.n
+                        else f"self-collision of links {names[0]} and {names[1]}"
+                    )
+        return best, what
 
     def _box_distance(self, a: Tensor, b: Tensor, exact_below: float) -> Tensor:
         """Segment-box distances (S, m, O): exact where the lower bound minus r is small."""

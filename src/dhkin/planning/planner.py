@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
+from collections.abc import Sequence
 
 import numpy as np
 import torch
@@ -57,6 +59,44 @@ def _limit_violation(q: torch.Tensor, space: JointSpace, name: str) -> str | Non
     )
 
 
+_DEFAULT_QDLIM = 1.0
+_DEFAULT_QDDLIM = 2.0
+
+
+def _renamed(new: object, old: object, new_name: str, old_name: str) -> object:
+    """The value of a renamed keyword: ``new``, or the deprecated ``old`` with a warning."""
+    if old is None:
+        return new
+    if new is not None:
+        raise InputValueError(
+            f"{new_name}, {old_name}: pass only {new_name} ({old_name} is its deprecated alias)"
+        )
+    warnings.warn(
+        f"plan: {old_name} is deprecated, use {new_name}", DeprecationWarning, stacklevel=3
+    )
+    return old
+
+
+def _fill_limits(table: np.ndarray, value: object, default: float, name: str) -> np.ndarray:
+    """The table's limits (n,), with ``value`` (a scalar or (n,)) where the table has none."""
+    n = len(table)
+    if value is None:
+        value = default
+    try:
+        v = np.asarray(
+            value.detach().cpu() if isinstance(value, torch.Tensor) else value, dtype=np.float64
+        )
+    except (TypeError, ValueError):
+        raise InputValueError(
+            f"{name}: expected a number or {n} numbers, got {type(value).__name__}"
+        ) from None
+    if v.shape not in ((), (n,)):
+        raise InputShapeError(f"{name}: expected a scalar or shape ({n},), got shape {v.shape}")
+    if not (np.isfinite(v).all() and (v > 0).all()):
+        raise InputValueError(f"{name}: expected finite values > 0, got {v.tolist()}")
+    return np.where(np.isfinite(table), table, v)
+
+
 def plan(
     robot: DHRobot,
     q_start: torch.Tensor,
@@ -65,6 +105,7 @@ def plan(
     *,
     margin: float = 0.0,
     self_collision: bool = False,
+    self_collision_pairs: Sequence[tuple[int, int]] | None = None,
     tool_radius: float | None = None,
     time_limit: float = 1.0,
     max_iterations: int = 1_000_000,
@@ -74,11 +115,13 @@ def plan(
     smooth: bool = True,
     smoothing_rounds: int = 4,
     qlim: object = None,
-    default_qdlim: float = 1.0,
-    default_qddlim: float = 2.0,
+    qdlim: float | Sequence[float] | torch.Tensor | None = None,
+    qddlim: float | Sequence[float] | torch.Tensor | None = None,
     dt: float = 0.01,
     seed: int | None = None,
     generator: torch.Generator | None = None,
+    default_qdlim: float | None = None,
+    default_qddlim: float | None = None,
 ) -> PlanResult:
     """Plan a collision-free joint-space path from ``q_start`` to ``q_goal``.
 
@@ -92,7 +135,10 @@ def plan(
         obstacles: An obstacle or a sequence of :class:`Sphere`, :class:`Box`,
             :class:`HalfSpace`.
         margin: Required clearance between capsules and obstacles (m).
-        self_collision: Also keep non-adjacent links apart (see ``self_collision_pairs``).
+        self_collision: Also keep non-adjacent links apart: the capsule pairs of
+            :func:`~dhkin.planning.self_collision_pairs` for this ``margin``.
+        self_collision_pairs: Capsule index pairs (0-based, the tool capsule ``n``) to keep
+            apart instead of the default ones; giving them turns the self-collision check on.
         tool_radius: Radius of a tool capsule from frame n to the tool point (m), or None.
         time_limit: Wall-time budget of the tree search (s); smoothing uses what is left.
         max_iterations: Largest number of random samples.
@@ -105,22 +151,30 @@ def plan(
         smoothing_rounds: Largest number of random-shortcut rounds.
         qlim: Optional (n, 2) limits used instead of ``robot.qlim`` (needed for prismatic
             joints without limits).
-        default_qdlim: Velocity limit for joints without ``qdlim`` (rad/s or m/s).
-        default_qddlim: Acceleration limit for joints without ``qddlim`` (rad/s² or m/s²).
+        qdlim: Velocity limit (rad/s or m/s), a scalar or (n,), for the joints whose table has
+            no ``qdlim``; default 1. Joints with a table limit keep it.
+        qddlim: Acceleration limit (rad/s² or m/s²), a scalar or (n,), for the joints whose
+            table has no ``qddlim``; default 2.
         dt: Sample period of the trajectory (s).
         seed: Seed of the planner's random numbers.
         generator: A ``torch.Generator`` to draw the seed from (instead of ``seed``).
+        default_qdlim: Deprecated alias of ``qdlim`` (a ``DeprecationWarning``).
+        default_qddlim: Deprecated alias of ``qddlim`` (a ``DeprecationWarning``).
 
     Returns:
         A :class:`PlanResult`. A query that cannot be solved is reported, not raised:
         ``success=False`` with ``reason`` one of "start outside joint limits (...)",
         "goal outside joint limits (...)", "start in collision (...)", "goal in collision
         (...)", "time budget exhausted after N iterations" or "iteration limit reached after
-        N iterations".
+        N iterations". A collision reason names the closest pair and its signed distance, as
+        :func:`~dhkin.planning.distance` and :func:`~dhkin.planning.self_distance` give it:
+        "start in collision (self-collision of links 2 and 4, clearance -0.01 m with margin
+        0 m)", "goal in collision (link 2 and obstacle 0, clearance -0.05 m with margin 0 m)".
 
     Raises:
         InputShapeError: ``q_start`` or ``q_goal`` is not (n,).
-        InputValueError: NaN/Inf inputs, a non-positive budget or option.
+        InputValueError: NaN/Inf inputs, a non-positive budget or option, bad
+            ``self_collision_pairs``, or both a keyword and its deprecated alias.
 
     Example:
         >>> import dhkin, math, torch
@@ -133,6 +187,10 @@ def plan(
         (True, 2)
     """
     t0 = time.perf_counter()
+    qdlim = _renamed(qdlim, default_qdlim, "qdlim", "default_qdlim")  # type: ignore[assignment]
+    qddlim = _renamed(qddlim, default_qddlim, "qddlim", "default_qddlim")  # type: ignore[assignment]
+    qd = _fill_limits(robot.qdlim.numpy(), qdlim, _DEFAULT_QDLIM, "qdlim")
+    qdd = _fill_limits(robot.qddlim.numpy(), qddlim, _DEFAULT_QDDLIM, "qddlim")
     qs = as_float_tensor(q_start, "q_start")
     qg = as_float_tensor(q_goal, "q_goal", like=qs)
     for name, q in (("q_start", qs), ("q_goal", qg)):
@@ -178,15 +236,19 @@ def plan(
         obstacles,
         margin=margin,
         self_collision=self_collision,
+        self_collision_pairs=self_collision_pairs,
         tool_radius=tool_radius,
         qlim=None if qlim is None else np.stack((space.lo, space.hi), axis=1),
     )
     checker = EdgeChecker(model, resolution)
     # the straight edge first: its end samples are the start and goal clearances
     direct = float(checker.check(start[None], space.diff(start, goal)[None])[0])
-    for name, ci in zip(("start", "goal"), checker.last_ends[0], strict=True):
+    for name, qn, ci in zip(("start", "goal"), (start, goal), checker.last_ends[0], strict=True):
         if not ci > 0:
-            return fail(f"{name} in collision (clearance {ci:.4g} m with margin {margin:g} m)")
+            d, what = model.closest(torch.from_numpy(qn).to(model.dtype))
+            return fail(
+                f"{name} in collision ({what}, clearance {d:.4g} m with margin {margin:g} m)"
+            )
 
     rng = _rng(seed, generator)
     out = rrt_connect(
@@ -214,10 +276,6 @@ def plan(
     raw, path = raw + shift, path + shift
     path[0, lim], path[-1, lim] = start[lim], goal[lim]
 
-    qd = robot.qdlim.numpy()
-    qdd = robot.qddlim.numpy()
-    qd = np.where(np.isfinite(qd), qd, default_qdlim)
-    qdd = np.where(np.isfinite(qdd), qdd, default_qddlim)
     traj = quintic_segments(path, qd, qdd, dt=float(dt), like=qs)
 
     def tens(x: np.ndarray) -> torch.Tensor:
