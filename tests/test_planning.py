@@ -299,6 +299,11 @@ def test_input_errors() -> None:
         plan(robot, torch.zeros(2), torch.ones(2), [], time_limit=0.0)
     with pytest.raises(InputValueError, match="obstacles"):
         plan(robot, torch.zeros(2), torch.ones(2), ["box"])  # type: ignore[list-item]
+    with pytest.raises(InputValueError, match="tool_radius: the robot has no tool"):
+        plan(robot, torch.zeros(2), torch.ones(2), [], tool_radius=0.02)
+    panda = dhkin.load_robot("panda")
+    with pytest.raises(InputValueError, match="tool_radius: expected a finite number >= 0"):
+        plan(panda, panda.config("qr"), panda.config("qr"), [], tool_radius=-0.02)
 
 
 # ----------------------------------------------------------------- determinism, limits

@@ -67,6 +67,18 @@ def _obstacle_list(obstacles: Obstacles | None) -> list[Obstacle]:
     return obs
 
 
+def _check_tool_radius(robot: DHRobot, tool_radius: float) -> None:
+    """A tool capsule needs a tool and a radius >= 0."""
+    if robot.tool is None:
+        raise InputValueError("tool_radius: the robot has no tool, so no tool capsule")
+    try:
+        r = float(tool_radius)
+    except (TypeError, ValueError):
+        r = math.nan
+    if not (math.isfinite(r) and r >= 0):
+        raise InputValueError(f"tool_radius: expected a finite number >= 0, got {tool_radius!r}")
+
+
 def link_capsules(
     robot: DHRobot, q: Tensor, *, tool_radius: float | None = None, check: bool = True
 ) -> tuple[Tensor, Tensor, Tensor]:
@@ -88,10 +100,8 @@ def link_capsules(
     p0, p1 = o[..., :-1, :], o[..., 1:, :]
     r = robot.radius.to(dtype=o.dtype, device=o.device)
     if tool_radius is not None:
-        if robot.tool is None:
-            raise InputValueError("tool_radius: the robot has no tool, so no tool capsule")
-        if not tool_radius >= 0:
-            raise InputValueError(f"tool_radius: expected a value >= 0, got {tool_radius}")
+        _check_tool_radius(robot, tool_radius)
+        assert robot.tool is not None
         tp = robot.tool[..., :3, 3].to(o)
         tip = (T[..., -1, :3, :3] @ tp.unsqueeze(-1)).squeeze(-1) + o[..., -1, :]
         tip = tip.unsqueeze(-2)
@@ -282,8 +292,10 @@ def self_collision_pairs(
     lengths = _shortest_lengths(robot, qlim)
     radii = robot.radius.tolist()
     if tool_radius is not None:
-        tp = robot.tool[..., :3, 3] if robot.tool is not None else torch.zeros(3)
-        lengths.append(float(tp.detach().norm()))
+        _check_tool_radius(robot, tool_radius)
+        assert robot.tool is not None
+        tp = robot.tool[..., :3, 3]
+        lengths.append(float(tp.detach().norm(dim=-1).min()))
         radii.append(float(tool_radius))
     m = len(lengths)
     pairs = []

@@ -16,7 +16,13 @@ import torch
 
 from ..dh import DHRobot
 from . import _kernels as kern
-from .collision import Obstacles, _check_pairs, _link_lengths, _obstacle_list
+from .collision import (
+    Obstacles,
+    _check_pairs,
+    _check_tool_radius,
+    _link_lengths,
+    _obstacle_list,
+)
 from .collision import self_collision_pairs as _default_pairs
 from .geometry import Box, HalfSpace, Sphere
 
@@ -58,6 +64,10 @@ class CollisionModel:
         dtype: Dtype of the computation.
         qlim: Optional (n, 2) joint limits replacing ``robot.qlim`` for the motion bound
             (prismatic joints need finite ones).
+
+    Attributes:
+        pairs: The self-collision pairs checked, 0-based capsule indices (``[]`` if none).
+        lipschitz: (n,) m per rad or m, the bound of :meth:`motion_bound`.
 
     Example:
         >>> import dhkin, torch
@@ -108,6 +118,8 @@ class CollisionModel:
         if hs:
             offs = torch.stack([o.offset.detach().to(dtype) for o in hs])
             self._half = (_view(_cols([o.normal for o in hs], dtype)), offs)
+        if tool_radius is not None:
+            _check_tool_radius(robot, tool_radius)
         r = torch.tensor([link.radius for link in robot.links], dtype=dtype)
         if tool_radius is not None:
             r = torch.cat((r, r.new_tensor([float(tool_radius)])))
@@ -122,14 +134,13 @@ class CollisionModel:
             )
         else:
             self.pairs = []
-        """The self-collision pairs checked, 0-based capsule indices."""
         if self.pairs:
             self._pi = torch.tensor([p[0] for p in self.pairs])
             self._pj = torch.tensor([p[1] for p in self.pairs])
             self._pr = r[self._pi] + r[self._pj] + self.margin
         lengths = _link_lengths(robot, qlim)
         if tool_radius is not None:
-            assert robot.tool is not None  # checked by self_collision_pairs / link_capsules
+            assert robot.tool is not None  # checked above
             lengths.append(float(robot.tool[..., :3, 3].detach().norm(dim=-1).max()))
         tail = np.cumsum(np.asarray(lengths[::-1]))[::-1]  # reach beyond joint j
         self.lipschitz = np.where(np.asarray(robot.revolute), tail[: robot.n], 1.0)
