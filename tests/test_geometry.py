@@ -456,6 +456,13 @@ def test_adjacency_rule_short_links_and_margin() -> None:
     arm = dhkin.DHRobot([dhkin.Revolute(a=a, radius=0.03) for a in (0.5, 0.05)], tool=tool)
     assert self_collision_pairs(arm, tool_radius=0.03) == []  # 0.05 <= 0.03 + 0.03
     assert self_collision_pairs(arm, tool_radius=0.01) == [(0, 2)]  # 0.05 > 0.03 + 0.01
+    # UR5 wrists 1 and 3 are always 0.09465 m apart (radii 0.045 + 0.045): with a margin they
+    # would always collide, so the margin makes them adjacent and every margin leaves qr free
+    ur5 = dhkin.load_robot("ur5")
+    assert (3, 5) in self_collision_pairs(ur5)
+    assert (3, 5) not in self_collision_pairs(ur5, margin=0.005)
+    for margin in (0.0, 0.004, 0.005, 0.02):
+        assert not bool(in_collision(ur5, ur5.config("qr"), [], margin=margin, self_collision=True))
 
 
 PANDA_PAIRS = [
@@ -478,6 +485,8 @@ def test_panda_is_free_in_nominal_and_most_random_configurations() -> None:
     q = lim[:, 0] + u * (lim[:, 1] - lim[:, 0])
     hit = in_collision(panda, q, [], self_collision=True)
     assert float(hit.double().mean()) <= 0.1  # measured: 2.1 % of these collide
+    with_hand = in_collision(panda, q, [], self_collision=True, tool_radius=0.04)
+    assert float(with_hand.double().mean()) <= 0.1  # 5.8 %: a hand capsule folds back more often
     ref = brute_self_distance(panda, q[:400], PANDA_PAIRS)  # independent of the kernels
     assert float((ref.min(axis=-1) > 0).mean()) >= 0.9
     ds = self_distance(panda, q[:400]).numpy()
