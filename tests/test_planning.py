@@ -10,6 +10,7 @@ from __future__ import annotations
 import itertools
 import math
 import re
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -177,6 +178,16 @@ def dense(path: torch.Tensor, k: int = 200) -> torch.Tensor:
     return torch.cat([a + s * (b - a) for a, b in itertools.pairwise(path)])
 
 
+@pytest.fixture
+def one_thread() -> Iterator[None]:
+    """Planner queries are small batches: on a busy machine threads only contend (10x here)."""
+    prev = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(prev)
+
+
+@pytest.mark.usefixtures("one_thread")
 def test_panda_plans_around_its_own_links() -> None:
     panda = dhkin.load_robot("panda")
     qs = torch.tensor([2.78, -0.25, -0.72, -2.97, -1.14, 1.52, -1.15], dtype=torch.float64)
@@ -184,7 +195,7 @@ def test_panda_plans_around_its_own_links() -> None:
     line = dense(torch.stack((qs, qg)), 100)
     hits = in_collision(panda, line, [], self_collision=True)
     assert not hits[0] and not hits[-1] and hits.any()  # the straight motion folds into itself
-    res = plan(panda, qs, qg, [], self_collision=True, seed=0, time_limit=3.0)
+    res = plan(panda, qs, qg, [], self_collision=True, seed=0, time_limit=2.0)
     assert res.success, res.reason
     assert float(self_distance(panda, dense(res.path)).min()) > 0
     assert float(self_distance(panda, res.trajectory.q).min()) > 0  # type: ignore[union-attr]
