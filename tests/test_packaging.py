@@ -31,9 +31,9 @@ def _source_files() -> set[str]:
     files = set()
     for top, base in SOURCES.items():
         for path in base.rglob("*"):
-            if path.is_file() and path.suffix in (".py", ".yaml", ".typed"):
-                if "__pycache__" not in path.parts:
-                    files.add(f"{top}/{path.relative_to(base).as_posix()}")
+            wanted = path.is_file() and path.suffix in (".py", ".yaml", ".typed")
+            if wanted and "__pycache__" not in path.parts:
+                files.add(f"{top}/{path.relative_to(base).as_posix()}")
     return files
 
 
@@ -44,7 +44,7 @@ def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
     tree = tmp_path_factory.mktemp("tree")
     for name in ("pyproject.toml", "README.md"):
         shutil.copy(ROOT / name, tree / name)
-    for top, base in SOURCES.items():
+    for base in SOURCES.values():
         dest = tree / base.relative_to(ROOT)
         shutil.copytree(base, dest, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
     cmd = [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(out), str(tree)]

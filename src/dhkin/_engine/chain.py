@@ -173,7 +173,7 @@ class Chain:
         if hit is None:
 
             def tt(m: np.ndarray | float) -> torch.Tensor:
-                return torch.as_tensor(m, dtype=like.dtype, device=like.device)
+                return torch.tensor(m, dtype=like.dtype, device=like.device)
 
             base = self.base_c if self.base_c is not None else np.eye(4)
             hit = (*(tt(base[:3, j : j + 1]) for j in range(4)), tt(0.0), tt(1.0))
@@ -319,7 +319,7 @@ class Chain:
             return None
         if self.constant:
             return self._consts(like)[-1]
-        return torch.as_tensor(self.tool_c, dtype=like.dtype, device=like.device)
+        return torch.tensor(self.tool_c, dtype=like.dtype, device=like.device)
 
     def param_batch_shape(self) -> torch.Size:
         """Broadcast batch shape of the tensor parameters (transforms without matrix dims)."""

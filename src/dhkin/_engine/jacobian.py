@@ -85,7 +85,7 @@ def _consts(chain: Chain, like: torch.Tensor) -> tuple[torch.Tensor, ...]:
     if rows is None:
         R = np.eye(3) if chain.tool_c is None else chain.tool_c[:3, :3]
         rows = tuple(
-            torch.as_tensor(R[r][:, None], dtype=like.dtype, device=like.device) for r in range(3)
+            torch.tensor(R[r][:, None], dtype=like.dtype, device=like.device) for r in range(3)
         )
         cache[key] = rows
     return (*chain._consts(like)[:6], *rows)
