@@ -434,9 +434,9 @@ def test_qdlim_fills_joints_without_table_limits() -> None:
     with pytest.warns(DeprecationWarning, match="default_qddlim is deprecated, use qddlim"):
         old = duration(default_qddlim=0.1)
     assert old == duration(qddlim=0.1)
-    with pytest.raises(InputValueError, match="qdlim, default_qdlim"):
+    with pytest.raises(InputValueError, match="pass only qdlim .default_qdlim):
         duration(qdlim=0.5, default_qdlim=0.5)
-    with pytest.raises(InputValueError, match="qddlim, default_qddlim"):
+    with pytest.raises(InputValueError, match="pass only qddlim .default_qddlim):
         duration(qddlim=0.5, default_qddlim=0.5)
     with pytest.raises(InputValueError, match="qdlim"):
         duration(qdlim=0.0)

@@ -11,13 +11,13 @@ from __future__ import annotations
 
 import math
 import time
-import warnings
 from collections.abc import Sequence
 
 import numpy as np
 import torch
 
 from .._checks import as_float_tensor
+from .._deprecation import renamed_keyword
 from ..dh import DHRobot
 from ..errors import InputShapeError, InputValueError
 from ._edges import EdgeChecker
@@ -61,20 +61,6 @@ def _limit_violation(q: torch.Tensor, space: JointSpace, name: str) -> str | Non
 
 _DEFAULT_QDLIM = 1.0
 _DEFAULT_QDDLIM = 2.0
-
-
-def _renamed(new: object, old: object, new_name: str, old_name: str) -> object:
-    """The value of a renamed keyword: ``new``, or the deprecated ``old`` with a warning."""
-    if old is None:
-        return new
-    if new is not None:
-        raise InputValueError(
-            f"{new_name}, {old_name}: pass only {new_name} ({old_name} is its deprecated alias)"
-        )
-    warnings.warn(
-        f"plan: {old_name} is deprecated, use {new_name}", DeprecationWarning, stacklevel=3
-    )
-    return old
 
 
 def _fill_limits(table: np.ndarray, value: object, default: float, name: str) -> np.ndarray:
@@ -187,8 +173,8 @@ def plan(
         (True, 2)
     """
     t0 = time.perf_counter()
-    qdlim = _renamed(qdlim, default_qdlim, "qdlim", "default_qdlim")  # type: ignore[assignment]
-    qddlim = _renamed(qddlim, default_qddlim, "qddlim", "default_qddlim")  # type: ignore[assignment]
+    qdlim = renamed_keyword("plan", "qdlim", qdlim, "default_qdlim", default_qdlim)
+    qddlim = renamed_keyword("plan", "qddlim", qddlim, "default_qddlim", default_qddlim)
     qd = _fill_limits(robot.qdlim.numpy(), qdlim, _DEFAULT_QDLIM, "qdlim")
     qdd = _fill_limits(robot.qddlim.numpy(), qddlim, _DEFAULT_QDDLIM, "qddlim")
     qs = as_float_tensor(q_start, "q_start")

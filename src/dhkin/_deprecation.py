@@ -1,0 +1,46 @@
+"""Deprecated aliases of renamed keywords and functions: one wording for all of them.
+
+An old name keeps working for one release: it emits a :class:`DeprecationWarning` that names its
+replacement, and passing both the old and the new keyword is an error (docs/names.md lists them).
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import TypeVar
+
+from .errors import InputValueError
+
+__all__ = ["renamed_keyword", "warn_renamed"]
+
+T = TypeVar("T")
+
+
+def warn_renamed(where: str, old: str, new: str, *, stacklevel: int = 3) -> None:
+    """Warn that ``old`` (a keyword of ``where``, or a function) is deprecated for ``new``."""
+    warnings.warn(
+        f"{where}: {old} is deprecated, use {new}", DeprecationWarning, stacklevel=stacklevel
+    )
+
+
+def renamed_keyword(where: str, new_name: str, new: T, old_name: str, old: T | None) -> T:
+    """The value of a renamed keyword: ``new``, or the deprecated ``old`` with a warning.
+
+    Args:
+        where: The function's name, for the messages.
+        new_name: The keyword's current name.
+        new: Its value (None when not given).
+        old_name: The deprecated name.
+        old: The deprecated keyword's value (None when not given).
+
+    Raises:
+        InputValueError: If both were given.
+    """
+    if old is None:
+        return new
+    if new is not None:
+        raise InputValueError(
+            f"{where}: pass only {new_name} ({old_name} is its deprecated alias), not both"
+        )
+    warn_renamed(where, old_name, new_name, stacklevel=4)
+    return old
