@@ -29,7 +29,7 @@ from typing import Literal, NamedTuple
 
 import torch
 
-from .._checks import as_float_tensor, check_last_dims
+from .._checks import as_float_tensor, check_last_dims, check_rigid
 from ..errors import InputShapeError, InputValueError
 from ..rotation import axis_angle_to_matrix, matrix_to_rotvec, rotvec_to_matrix
 from . import _spline
@@ -89,9 +89,20 @@ class CartesianPath(ABC):
 
 
 def _pose(x: object, name: str, check: bool = True) -> Tensor:
+    """Poses (..., 4, 4), checked to be rigid transforms unless ``check`` is False."""
     t = as_float_tensor(x, name, check=check)
     check_last_dims(t, name, (4, 4), "homogeneous transforms")
+    if check:
+        check_rigid(t, name, error=InputValueError)
     return t
+
+
+def _check_rotation(R: Tensor, name: str) -> None:
+    """Raise :class:`InputValueError` unless every (3, 3) matrix of ``R`` is a rotation."""
+    T = torch.zeros(*R.shape[:-2], 4, 4, dtype=R.dtype, device=R.device)
+    T[..., :3, :3] = R.detach()
+    T[..., 3, 3] = 1.0
+    check_rigid(T, name, error=InputValueError)
 
 
 def _point(x: object, name: str, like: Tensor) -> Tensor:
@@ -177,7 +188,9 @@ def line(start: Tensor, end: Tensor, *, check: bool = True) -> LinePath:
     Args:
         start: Start pose, (..., 4, 4).
         end: End pose, (..., 4, 4).
-        check: Check the inputs for NaN and Inf.
+        check: Check the inputs for NaN and Inf, and that poses (and rotations) are rigid
+            (within 1e-6 per entry of ``R^T R = I`` and the last row in float64, 1e-4 in
+            float32; else :class:`~dhkin.errors.InputValueError`).
 
     Returns:
         A :class:`LinePath`; ``u`` runs from ``start`` (0) to ``end`` (1), proportional to the
@@ -281,7 +294,9 @@ def arc(
         axis: Axis direction, (..., 3) (normalized here).
         angle: Turning angle, float or (...) rad, right-handed about ``axis``.
         orientation: ``"rotate"``: the orientation turns with the arc; ``"fixed"``: it stays.
-        check: Check the inputs for NaN and Inf.
+        check: Check the inputs for NaN and Inf, and that poses (and rotations) are rigid
+            (within 1e-6 per entry of ``R^T R = I`` and the last row in float64, 1e-4 in
+            float32; else :class:`~dhkin.errors.InputValueError`).
 
     Returns:
         An :class:`ArcPath`.
@@ -308,7 +323,9 @@ def arc_through(
         via: A point the arc passes between start and end, (..., 3) m.
         end: The last point, (..., 3) m.
         orientation: ``"rotate"`` (turns with the arc) or ``"fixed"``.
-        check: Check the inputs for NaN and Inf.
+        check: Check the inputs for NaN and Inf, and that poses (and rotations) are rigid
+            (within 1e-6 per entry of ``R^T R = I`` and the last row in float64, 1e-4 in
+            float32; else :class:`~dhkin.errors.InputValueError`).
 
     Returns:
         An :class:`ArcPath` with angle in (0, 2π).
@@ -347,6 +364,8 @@ def _vertices(vertices: Tensor, orientation: Tensor | None, check: bool) -> tupl
     if V.dim() >= 3 and tuple(V.shape[-2:]) == (4, 4):
         if orientation is not None:
             raise InputValueError("orientation: give it only with (..., K, 3) points, not poses")
+        if check:
+            check_rigid(V, "vertices", error=InputValueError)
         P, R = V[..., :3, 3], V[..., :3, :3]
     elif V.dim() >= 2 and V.shape[-1] == 3:
         P = V
@@ -355,6 +374,8 @@ def _vertices(vertices: Tensor, orientation: Tensor | None, check: bool) -> tupl
         else:
             R = as_like(orientation, "orientation", like=V, check=check)
             check_last_dims(R, "orientation", (3, 3), "a rotation matrix")
+            if check:
+                _check_rotation(R, "orientation")
         if R.dim() != P.dim() + 1:  # one rotation for the whole path
             R = R.unsqueeze(-3)
         elif R.shape[-3] != P.shape[-2]:
@@ -433,7 +454,9 @@ def polyline(
         vertices: Poses (..., K, 4, 4), or points (..., K, 3) m; K >= 2.
         orientation: For points: one rotation (..., 3, 3) held along the path, or one per
             vertex (..., K, 3, 3); default the identity.
-        check: Check the inputs for NaN and Inf.
+        check: Check the inputs for NaN and Inf, and that poses (and rotations) are rigid
+            (within 1e-6 per entry of ``R^T R = I`` and the last row in float64, 1e-4 in
+            float32; else :class:`~dhkin.errors.InputValueError`).
 
     Returns:
         A :class:`PolylinePath`. Zero-length segments are skipped.
@@ -549,7 +572,9 @@ def curve(vertices: Tensor, orientation: Tensor | None = None, *, check: bool = 
             distinct.
         orientation: For points: one rotation (..., 3, 3), or one per vertex (..., K, 3, 3);
             default the identity. Interpolated by SLERP between vertices, by arc length.
-        check: Check the inputs for NaN and Inf.
+        check: Check the inputs for NaN and Inf, and that poses (and rotations) are rigid
+            (within 1e-6 per entry of ``R^T R = I`` and the last row in float64, 1e-4 in
+            float32; else :class:`~dhkin.errors.InputValueError`).
 
     Returns:
         A :class:`CurvePath`.

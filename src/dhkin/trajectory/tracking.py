@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, Any, Literal
 
 import torch
 
+from .._checks import check_finite, check_last_dims, check_rigid
 from ..errors import InputShapeError, InputValueError
 from ..rotation import geodesic_angle, matrix_to_rotvec
 from ._types import CartesianTrajectory, JointPathResult, Trajectory
@@ -78,14 +79,59 @@ def _fd(x: Tensor, t: Tensor) -> Tensor:
     return torch.gradient(x, spacing=(t,), dim=-2)[0]
 
 
-def _unwrap(q: Tensor, continuous: Tensor) -> Tensor:
-    """Remove 2π jumps between consecutive samples of continuous revolute joints."""
-    if not bool(continuous.any()):
+def _nearest_turns(
+    q: Tensor, lo: Tensor, hi: Tensor, revolute: Tensor, start: Tensor | None
+) -> Tensor:
+    """Keep each revolute joint on the 2π-equivalent nearest the previous sample.
+
+    Of the values equal to a sample modulo 2π inside the limits, the one nearest the previous
+    sample is taken (at the first sample: nearest ``start`` if given). Continuous joints
+    (infinite limits) are thereby unwrapped; a joint whose range is wider than 2π stays on
+    its turn as long as the limits allow. A sample with no equivalent inside the limits (an
+    unreached best effort) is kept as it is.
+
+    Args:
+        q: Joint samples, (..., T, n).
+        lo: Lower limits, (n,).
+        hi: Upper limits, (n,).
+        revolute: (n,) bool.
+        start: Configuration to continue from, (..., n), or None.
+
+    Returns:
+        (..., T, n) samples, equal to ``q`` modulo 2π on revolute joints.
+    """
+    if not bool(revolute.any()) or q.shape[-2] == 0:
         return q
-    d = q[..., 1:, :] - q[..., :-1, :]
-    dw = torch.remainder(d + math.pi, 2.0 * math.pi) - math.pi
-    un = torch.cat((q[..., :1, :], q[..., :1, :] + torch.cumsum(dw, dim=-2)), dim=-2)
-    return torch.where(continuous, un, q)
+    two_pi = 2.0 * math.pi
+    slack = 1e-9
+    # turns m with lo <= q + 2π m <= hi (a small slack keeps values sitting on a limit)
+    m_lo = torch.ceil((lo - q) / two_pi - slack)
+    m_hi = torch.floor((hi - q) / two_pi + slack)
+    none = m_lo > m_hi
+    m_lo = torch.where(none, torch.zeros_like(m_lo), m_lo)
+    m_hi = torch.where(none, torch.zeros_like(m_hi), m_hi)
+    out: list[Tensor] = []
+    prev = start
+    for k in range(q.shape[-2]):
+        x = q[..., k, :]
+        if prev is None:
+            m = torch.zeros_like(x)
+        else:
+            m = torch.round((prev - x) / two_pi)
+            m = torch.minimum(torch.maximum(m, m_lo[..., k, :]), m_hi[..., k, :])
+        y = torch.where(revolute, x + two_pi * m, x)
+        out.append(y)
+        prev = y
+    return torch.stack(out, dim=-2)
+
+
+def _branch_continuity(robot: DHRobot, q: Tensor, start: Tensor | None) -> Tensor:
+    """:func:`_nearest_turns` with the robot's limits (dtype and device of ``q``)."""
+    lim = robot.qlim.to(dtype=q.dtype, device=q.device)
+    rev = torch.tensor(robot.revolute, dtype=torch.bool, device=q.device)
+    if start is not None:
+        start = start.to(q.dtype).expand(*q.shape[:-2], q.shape[-1])
+    return _nearest_turns(q, lim[:, 0], lim[:, 1], rev, start)
 
 
 def _rates(
@@ -168,6 +214,9 @@ def _check_target(target: object) -> CartesianTrajectory:
             "target: expected a dhkin.trajectory.CartesianTrajectory (time a path with "
             f"cartesian_trajectory), got {type(target).__name__}"
         )
+    check_last_dims(target.pose, "target.pose", (4, 4), "homogeneous transforms")
+    check_finite(target.pose, "target.pose")
+    check_rigid(target.pose, "target.pose", error=InputValueError)
     return target
 
 
@@ -247,30 +296,64 @@ def _ik_numeric(
     from ..ik._solve import solve
 
     poses = target.pose
-    prev = None if q0 is None else _check_q0(robot, q0, poses)
+    start = None if q0 is None else _check_q0(robot, q0, poses)
+    goals = poses[..., :3, 3] if position_only else poses
+    key = "position" if position_only else "T_goal"
+
+    def run(g: Tensor, q_init: Tensor | None, **extra: Any) -> tuple[Tensor, Tensor]:
+        res = solve(robot, **{key: g}, q0=q_init, **{**kwargs, **extra})
+        return res.q, res.success
+
+    # 1. one batched solve of every sample: which samples are reachable at all
+    q_all, reachable = run(goals, None)
+    batch = reachable.shape[:-1]
+    T, n = reachable.shape[-1], robot.n
+    B = math.prod(batch)
+    tail = goals.shape[-1:] if position_only else goals.shape[-2:]
+    flat_goals = goals.reshape(B, T, *tail)
+    flat_q = q_all.reshape(B, T, n)
+    flat_ok = reachable.reshape(B, T)
+
+    # 2. track the reachable samples in order, each warm-started from the last reached one
+    prev = None if start is None else start.expand(*batch, n).reshape(B, n)
     qs: list[Tensor] = []
-    ok: list[Tensor] = []
-    for k in range(poses.shape[-3]):
-        goal = poses[..., k, :, :]
-        if position_only:
-            res = solve(robot, position=goal[..., :3, 3], q0=prev, **kwargs)
-        else:
-            res = solve(robot, goal, q0=prev, **kwargs)
-        qs.append(res.q)
-        ok.append(res.success)
-        prev = res.q if prev is None else torch.where(res.success.unsqueeze(-1), res.q, prev)
-    q = _unwrap(torch.stack(qs, dim=-2), _continuous(robot, poses))
-    reached = torch.stack(ok, dim=-1)
+    seeds: list[Tensor | None] = []  # the configuration each sample continued from
+    for k in range(T):
+        q_k = flat_q[:, k].clone()
+        seeds.append(prev)
+        if prev is not None:
+            good = torch.nonzero(flat_ok[:, k]).flatten()
+            if good.numel():
+                q_r, s_r = run(flat_goals[good, k], prev[good])
+                # a warm start that lost its way falls back on the batched solution
+                q_k[good] = torch.where(s_r.unsqueeze(-1), q_r, flat_q[good, k])
+        qs.append(q_k)
+        prev = q_k if prev is None else torch.where(flat_ok[:, k].unsqueeze(-1), q_k, prev)
+    q_flat = torch.stack(qs, dim=1)  # (B, T, n)
+    ok_flat = flat_ok.clone()
+
+    # 3. the samples the batched solve did not reach: one more batched solve, a short local
+    # attempt from the last reached sample without restarts (the best effort near the path,
+    # and a second chance for a reachable sample that the first solve missed)
+    have = [k for k in range(T) if seeds[k] is not None]
+    if have and not bool(flat_ok[:, have].all()):
+        from_q = torch.stack([seeds[k] for k in have], dim=1)  # type: ignore[misc]
+        cols = torch.tensor(have, device=flat_ok.device)
+        bb, kk = torch.nonzero(~flat_ok[:, cols], as_tuple=True)
+        short = min(int(kwargs.get("max_iters", 100)), 12 if position_only else 8)
+        q_r, s_r = run(
+            flat_goals[bb, cols[kk]],
+            from_q[bb, kk],
+            seeds=1,
+            max_iters=short,
+            restart_after=short,
+        )
+        q_flat[bb, cols[kk]] = q_r
+        ok_flat[bb, cols[kk]] = s_r
+    q = q_flat.reshape(*batch, T, n)
+    reached = ok_flat.reshape(*batch, T)
+    q = _branch_continuity(robot, q, start)
     return _result(robot, q, reached, target, position_only, singular_tol, damping, jump_tol)
-
-
-def _continuous(robot: DHRobot, like: Tensor) -> Tensor:
-    lim = robot.qlim
-    cont = [
-        bool(rev and math.isinf(lim[i, 0]) and math.isinf(lim[i, 1]))
-        for i, rev in enumerate(robot.revolute)
-    ]
-    return torch.tensor(cont, device=like.device)
 
 
 def _fill(q: Tensor, ok: Tensor) -> Tensor:
@@ -329,7 +412,8 @@ def _ik_analytic(
     q = torch.take_along_dim(qa, bi, dim=-2).squeeze(-2)  # (..., T, n)
     reached = torch.take_along_dim(valid, b[..., None, None].expand(*b.shape, T, 1), dim=-1)
     reached = reached.squeeze(-1)
-    q = _unwrap(_fill(q, reached), _continuous(robot, poses))
+    start = None if q0 is None else _check_q0(robot, q0, qa)
+    q = _branch_continuity(robot, _fill(q, reached), start)
     return _result(robot, q, reached, target, position_only, singular_tol, damping, jump_tol, b)
 
 
