@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -142,7 +143,7 @@ def test_batch_shapes_and_dtypes(shape: tuple[int, ...], dtype: torch.dtype) -> 
         cubic(q0, q1, 9, duration=2.0),
         quintic(q0, q1, torch.linspace(0, 1, 9, dtype=dtype)),
         lspb(q0, q1, 9, duration=1.5),
-        lspb(q0, q1, 9, vmax=1.0, amax=2.0),
+        lspb(q0, q1, 9, qdlim=1.0, qddlim=2.0),
         min_time(q0, q1, 1.0, 2.0, 9),
     ]
     for tr in outs:
@@ -151,7 +152,7 @@ def test_batch_shapes_and_dtypes(shape: tuple[int, ...], dtype: torch.dtype) -> 
         assert tr.q.dtype == dtype and tr.t.dtype == dtype
         assert tr.duration.shape == shape
     via = torch.stack((q0, q1, -q0), dim=-2)
-    tr = mstraj(via, 0.05, 0.2, qdmax=1.0)
+    tr = mstraj(via, 0.05, 0.2, qdlim=1.0)
     assert tr.q.shape[:-2] == shape and tr.q.shape[-1] == 3 and tr.q.dtype == dtype
     assert tr.via_times is not None and tr.via_times.shape == (*shape, 3)
 
@@ -161,17 +162,17 @@ def test_batched_equals_looped() -> None:
     q0 = torch.randn(4, 3, generator=g, dtype=F64)
     q1 = torch.randn(4, 3, generator=g, dtype=F64)
     vm = torch.tensor([1.0, 0.5, 2.0], dtype=F64)
-    batched = lspb(q0, q1, dt=0.01, vmax=vm, amax=3.0)
+    batched = lspb(q0, q1, dt=0.01, qdlim=vm, qddlim=3.0)
     via = torch.stack((q0, q1, 2 * q1), dim=-2)
-    ms = mstraj(via, 0.01, 0.1, qdmax=vm, qddmax=5.0)
+    ms = mstraj(via, 0.01, 0.1, qdlim=vm, qddlim=5.0)
     for i in range(4):
-        one = lspb(q0[i], q1[i], dt=0.01, vmax=vm, amax=3.0)
+        one = lspb(q0[i], q1[i], dt=0.01, qdlim=vm, qddlim=3.0)
         T = len(one)
         torch.testing.assert_close(batched.q[i, :T], one.q)
         torch.testing.assert_close(batched.qd[i, :T], one.qd)
         assert torch.allclose(batched.q[i, T:], q1[i])  # holds after its own end
         torch.testing.assert_close(batched.duration[i], one.duration)
-        m1 = mstraj(via[i], 0.01, 0.1, qdmax=vm, qddmax=5.0)
+        m1 = mstraj(via[i], 0.01, 0.1, qdlim=vm, qddlim=5.0)
         torch.testing.assert_close(ms[i].q[: len(m1)], m1.q)
         torch.testing.assert_close(ms.via_times[i], m1.via_times)  # type: ignore[index]
 
@@ -212,11 +213,15 @@ def test_lspb_matches_rtb_trapezoidal() -> None:
 
 def test_lspb_triangular_textbook_values() -> None:
     # distance 0.5 < vmax²/amax = 2: no cruise; peak sqrt(D a) = 1, time 2 sqrt(D / a) = 1
-    tr = lspb(torch.zeros(1, dtype=F64), torch.full((1,), 0.5, dtype=F64), 1001, vmax=2.0, amax=2.0)
+    tr = lspb(
+        torch.zeros(1, dtype=F64), torch.full((1,), 0.5, dtype=F64), 1001, qdlim=2.0, qddlim=2.0
+    )
     assert math.isclose(float(tr.duration), 1.0, rel_tol=1e-12)
     assert math.isclose(float(tr.qd.amax()), 1.0, rel_tol=1e-12)
     # distance 3 >= 1: trapezoid, T = D / v + v / a = 3.5 with a cruise at exactly v
-    tr = lspb(torch.zeros(1, dtype=F64), torch.full((1,), 3.0, dtype=F64), 1001, vmax=1.0, amax=2.0)
+    tr = lspb(
+        torch.zeros(1, dtype=F64), torch.full((1,), 3.0, dtype=F64), 1001, qdlim=1.0, qddlim=2.0
+    )
     assert math.isclose(float(tr.duration), 3.5, rel_tol=1e-12)
     assert (tr.qd == 1.0).sum() > 100
     # a cruise velocity above 2 D / T cannot be reached: triangular at 2 D / T
@@ -231,7 +236,7 @@ def test_lspb_limits_never_exceeded_and_joints_arrive_together(data: st.DataObje
     n = 4
     q0, q1 = vec(data, n, -3, 3), vec(data, n, -3, 3)
     vmax, amax = vec(data, n, 0.1, 3.0), vec(data, n, 0.1, 5.0)
-    tr = lspb(q0, q1, dt=0.005, vmax=vmax, amax=amax)
+    tr = lspb(q0, q1, dt=0.005, qdlim=vmax, qddlim=amax)
     assert bool((tr.qd.abs() <= vmax).all()) and bool((tr.qdd.abs() <= amax).all())
     torch.testing.assert_close(tr.q[-1], q1, rtol=0, atol=1e-12)
     # textbook minimum time of each joint; the slowest sets the duration
@@ -250,7 +255,7 @@ def test_lspb_limits_never_exceeded_and_joints_arrive_together(data: st.DataObje
     # with an error up to 2 amax dt
     assert_consistent(tr, 1e-4, 2.0 * float(amax.max()) * 0.005 + 1e-9)
     # fixed duration with the same limits (anything longer than the minimum is feasible)
-    fixed = lspb(q0, q1, 101, duration=float(tr.duration) * 1.3, vmax=vmax, amax=amax)
+    fixed = lspb(q0, q1, 101, duration=float(tr.duration) * 1.3, qdlim=vmax, qddlim=amax)
     assert bool((fixed.qd.abs() <= vmax).all()) and bool(
         (fixed.qdd.abs() <= amax * (1 + 1e-12)).all()
     )
@@ -258,7 +263,7 @@ def test_lspb_limits_never_exceeded_and_joints_arrive_together(data: st.DataObje
 
 def test_lspb_unsynchronised_joints_run_their_own_profiles() -> None:
     q0, q1 = torch.zeros(2, dtype=F64), torch.tensor([1.0, 4.0], dtype=F64)
-    tr = lspb(q0, q1, dt=0.001, vmax=1.0, amax=1.0, sync=False)
+    tr = lspb(q0, q1, dt=0.001, qdlim=1.0, qddlim=1.0, sync=False)
     # joint 1: trapezoid 1 / 1 + 1 = 2 s, joint 2: 4 + 1 = 5 s
     done = tr.t[(tr.q[:, 0] - 1.0).abs() < 1e-12][0]
     assert math.isclose(float(done), 2.0, abs_tol=1e-3) and math.isclose(float(tr.duration), 5.0)
@@ -266,7 +271,7 @@ def test_lspb_unsynchronised_joints_run_their_own_profiles() -> None:
 
 def test_lspb_fixed_duration_too_short_is_an_error_naming_the_shortest() -> None:
     with pytest.raises(dhkin.DHKinError, match=r"shortest feasible duration is 3\.5"):
-        lspb(torch.zeros(1), torch.full((1,), 3.0), 11, duration=2.0, vmax=1.0, amax=2.0)
+        lspb(torch.zeros(1), torch.full((1,), 3.0), 11, duration=2.0, qdlim=1.0, qddlim=2.0)
     with pytest.raises(dhkin.DHKinError, match="velocity"):
         lspb(torch.zeros(1), torch.ones(1), 11, duration=1.0, velocity=0.5)
 
@@ -274,7 +279,7 @@ def test_lspb_fixed_duration_too_short_is_an_error_naming_the_shortest() -> None
 def test_rest_and_zero_moves() -> None:
     q = torch.tensor([0.3, 0.3], dtype=F64)
     for tr in (
-        lspb(q, q, 5, vmax=1.0, amax=1.0),
+        lspb(q, q, 5, qdlim=1.0, qddlim=1.0),
         lspb(q, q, 5, duration=1.0),
         cubic(q, q, 5, duration=1.0),
     ):
@@ -293,11 +298,11 @@ def test_input_errors_name_the_argument() -> None:
         cubic(torch.zeros(2, dtype=torch.int64), q, 10, duration=1.0)
     with pytest.raises(dhkin.DHKinError, match="finite"):
         cubic(torch.tensor([0.0, math.nan]), q, 10, duration=1.0)
-    with pytest.raises(dhkin.DHKinError, match="amax"):
-        lspb(q, q + 1, 10, vmax=1.0)
-    with pytest.raises(dhkin.DHKinError, match="vmax"):
-        lspb(q, q + 1, 10, vmax=-1.0, amax=1.0)
-    with pytest.raises(dhkin.DHKinError, match="qdmax, tsegment"):
+    with pytest.raises(dhkin.DHKinError, match="qddlim"):
+        lspb(q, q + 1, 10, qdlim=1.0)
+    with pytest.raises(dhkin.DHKinError, match="qdlim"):
+        lspb(q, q + 1, 10, qdlim=-1.0, qddlim=1.0)
+    with pytest.raises(dhkin.DHKinError, match="qdlim, tsegment"):
         mstraj(torch.zeros(3, 2), 0.1)
     with pytest.raises(dhkin.DHKinError, match="tsegment"):
         mstraj(torch.tensor([[0.0], [1.0]]), 0.1, 1.0, tsegment=torch.tensor([0.5]))
@@ -310,7 +315,7 @@ def test_mstraj_without_blends_matches_rtb() -> None:
     via = np.array([[0.0, 0.0, 0.1], [1.03, 2.07, -0.5], [2.11, 0.33, 0.4], [0.5, 0.5, 0.5]])
     qdmax = np.array([1.0, 2.0, 0.7])
     ref = rtb.mstraj(via, 0.01, 0.0, qdmax=qdmax)
-    tr = mstraj(torch.tensor(via), 0.01, 0.0, qdmax=torch.tensor(qdmax))
+    tr = mstraj(torch.tensor(via), 0.01, 0.0, qdlim=torch.tensor(qdmax))
     K = ref.q.shape[0]  # rtb's sample i lies at time (i + 1) dt
     np.testing.assert_allclose(tr.q[1 : K + 1].numpy(), ref.q, atol=1e-12)
     np.testing.assert_allclose(tr.qd[1 : K + 1].numpy(), ref.qd, atol=1e-12)
@@ -330,7 +335,7 @@ def test_mstraj_limits_never_exceeded(data: st.DataObject) -> None:
     via = torch.stack([vec(data, n, -2, 2) for _ in range(m + 1)])
     qdmax, qddmax = vec(data, n, 0.2, 2.0), vec(data, n, 0.5, 5.0)
     tacc = data.draw(st.floats(0.0, 0.5))
-    tr = mstraj(via, 0.01, tacc, qdmax=qdmax, qddmax=qddmax)
+    tr = mstraj(via, 0.01, tacc, qdlim=qdmax, qddlim=qddmax)
     assert bool((tr.qd.abs() <= qdmax * (1 + 1e-12)).all())
     assert bool((tr.qdd.abs() <= qddmax * (1 + 1e-12)).all())
     torch.testing.assert_close(tr.q[0], via[0], rtol=0, atol=1e-12)
@@ -341,7 +346,7 @@ def test_mstraj_limits_never_exceeded(data: st.DataObject) -> None:
 
 def test_mstraj_segment_time_from_slowest_joint() -> None:
     via = torch.tensor([[0.0, 0.0], [1.0, 3.0], [3.0, 3.0]], dtype=F64)
-    tr = mstraj(via, 0.01, 0.2, qdmax=torch.tensor([1.0, 2.0], dtype=F64), round_to_dt=False)
+    tr = mstraj(via, 0.01, 0.2, qdlim=torch.tensor([1.0, 2.0], dtype=F64), round_to_dt=False)
     # segment 1: joint 2 is slowest (3 / 2 = 1.5 s); segment 2: joint 1 (2 / 1 = 2 s)
     vt = tr.via_times
     assert vt is not None
@@ -394,7 +399,7 @@ def test_min_time_samples_at_given_times() -> None:
 def test_trajectory_indexing_selects_a_problem() -> None:
     q0 = torch.zeros(3, 2, dtype=F64)
     q1 = torch.arange(6, dtype=F64).reshape(3, 2)
-    tr = lspb(q0, q1, 7, vmax=1.0, amax=1.0)
+    tr = lspb(q0, q1, 7, qdlim=1.0, qddlim=1.0)
     one = tr[1]
     assert one.q.shape == (7, 2) and one.duration.shape == () and len(one) == 7
     torch.testing.assert_close(one.q, tr.q[1])
@@ -408,7 +413,7 @@ def test_plot_joint_trajectory_writes_a_png(tmp_path: Path) -> None:
 
     from dhkin.plot.trajectory import plot_joint_trajectory
 
-    tr = lspb(torch.zeros(3), torch.tensor([1.0, -1.0, 0.5]), 50, vmax=1.0, amax=2.0)
+    tr = lspb(torch.zeros(3), torch.tensor([1.0, -1.0, 0.5]), 50, qdlim=1.0, qddlim=2.0)
     out = plot_joint_trajectory(tr, tmp_path / "traj.png", title="lspb")
     assert out.exists()
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -418,3 +423,77 @@ def test_plot_joint_trajectory_writes_a_png(tmp_path: Path) -> None:
         plot_joint_trajectory(
             lspb(torch.zeros(2, 3), torch.ones(2, 3), 5, duration=1.0), tmp_path / "x.png"
         )
+
+
+# ----------------------------------------------------------------- deprecated limit keywords
+
+
+def _close(a: Trajectory, b: Trajectory) -> None:
+    for x, y in ((a.t, b.t), (a.q, b.q), (a.qd, b.qd), (a.qdd, b.qdd), (a.duration, b.duration)):
+        torch.testing.assert_close(x, y, rtol=0, atol=0)
+
+
+def _warns(call: Any, names: dict[str, str]) -> Any:
+    """Run ``call``; each old name gives a DeprecationWarning naming its replacement."""
+    with warnings.catch_warnings(record=True) as rec:
+        warnings.simplefilter("always")
+        out = call()
+    msgs = [str(w.message) for w in rec if issubclass(w.category, DeprecationWarning)]
+    for old, new in names.items():
+        assert any(f"{old}= is deprecated" in m and f"use {new}=" in m for m in msgs), msgs
+    return out
+
+
+def test_deprecated_limit_keywords_warn_and_give_equal_results() -> None:
+    q0 = torch.zeros(2, dtype=F64)
+    q1 = torch.tensor([1.0, -2.0], dtype=F64)
+    lim = torch.tensor([1.0, 0.7], dtype=F64)
+    via = torch.tensor([[0.0, 0.0], [1.0, 2.0], [2.0, 0.5]], dtype=F64)
+    path = torch.stack((torch.linspace(0, 1, 5, dtype=F64), torch.linspace(0, 2, 5, dtype=F64)), -1)
+    pairs = [
+        (
+            lambda: lspb(q0, q1, dt=0.01, qdlim=lim, qddlim=2.0),
+            lambda: lspb(q0, q1, dt=0.01, vmax=lim, amax=2.0),
+            {"vmax": "qdlim", "amax": "qddlim"},
+        ),
+        (
+            lambda: lspb(q0, q1, 51, duration=4.0, qdlim=lim, qddlim=2.0),
+            lambda: lspb(q0, q1, 51, duration=4.0, vmax=lim, amax=2.0),
+            {"vmax": "qdlim", "amax": "qddlim"},
+        ),
+        (
+            lambda: mstraj(via, 0.01, 0.2, qdlim=lim, qddlim=3.0),
+            lambda: mstraj(via, 0.01, 0.2, qdmax=lim, qddmax=3.0),
+            {"qdmax": "qdlim", "qddmax": "qddlim"},
+        ),
+        (
+            lambda: min_time(q0, q1, qdlim=lim, qddlim=2.0, t=20),
+            lambda: min_time(q0, q1, vmax=lim, amax=2.0, t=20),
+            {"vmax": "qdlim", "amax": "qddlim"},
+        ),
+        (
+            lambda: min_time_path(path, qdlim=lim, qddlim=2.0, dt=0.05),
+            lambda: min_time_path(path, vmax=lim, amax=2.0, dt=0.05),
+            {"vmax": "qdlim", "amax": "qddlim"},
+        ),
+    ]
+    for new, old, names in pairs:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # the new names do not warn
+            ref = new()
+        _close(ref, _warns(old, names))
+    d = _warns(lambda: min_time_duration(q0, q1, vmax=lim, amax=2.0), {"vmax": "qdlim"})
+    torch.testing.assert_close(d, min_time_duration(q0, q1, qdlim=lim, qddlim=2.0))
+    torch.testing.assert_close(d, min_time_duration(q0, q1, lim, 2.0))  # positional as before
+
+
+def test_old_and_new_limit_keywords_together_are_an_error() -> None:
+    q0, q1 = torch.zeros(2), torch.ones(2)
+    with pytest.raises(dhkin.DHKinError, match="vmax, qdlim"):
+        lspb(q0, q1, dt=0.01, qdlim=1.0, vmax=1.0, qddlim=1.0)
+    with pytest.raises(dhkin.DHKinError, match="amax, qddlim"):
+        min_time(q0, q1, 1.0, 1.0, amax=1.0)
+    with pytest.raises(dhkin.DHKinError, match="qddmax, qddlim"):
+        mstraj(torch.zeros(3, 2), 0.1, qdlim=1.0, qddlim=1.0, qddmax=1.0)
+    with pytest.raises(dhkin.DHKinError, match="qdlim, qddlim"):
+        min_time_path(torch.zeros(3, 2), qdlim=1.0)

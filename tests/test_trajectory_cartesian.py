@@ -27,7 +27,7 @@ from dhkin.trajectory import (
     ik_path,
     line,
     polyline,
-    resolved_rate,
+    resolved_rate_path,
 )
 from dhkin.transform import is_transform, make_transform
 
@@ -322,19 +322,19 @@ def test_singular_samples_are_reported() -> None:
     torch.testing.assert_close(res.manipulability, manip, rtol=1e-9, atol=1e-12)
 
 
-def test_resolved_rate_tracks_the_line_and_reports_leaving_the_workspace() -> None:
+def test_resolved_rate_path_tracks_the_line_and_reports_leaving_the_workspace() -> None:
     arm = planar_2r()
     tr = line_2r([0.2, 0.6, 0.0], samples=201)
     start = ik_path(
         arm, tr, q0=torch.tensor([-0.5, 1.2], dtype=F64), method="analytic", position_only=True
     )
-    res = resolved_rate(arm, tr, start.trajectory.q[0], position_only=True)
+    res = resolved_rate_path(arm, tr, start.trajectory.q[0], position_only=True)
     assert bool(res.ok)
     assert float(res.pos_err.amax()) < 1e-4
     torch.testing.assert_close(res.trajectory.q, start.trajectory.q, rtol=0, atol=1e-3)
     q, qd, t = res.trajectory.q, res.trajectory.qd, tr.t
     torch.testing.assert_close(q[1:] - q[:-1], qd[:-1] * (t[1:] - t[:-1]).unsqueeze(-1))
-    out = resolved_rate(
+    out = resolved_rate_path(
         arm, line_2r([1.3, 0.2, 0.0], samples=201), start.trajectory.q[0], position_only=True
     )
     assert not bool(out.ok) and out.unreached_indices

@@ -7,9 +7,12 @@
   joint path under per-joint limits), :func:`constant_speed_scaling`, :func:`duration_scaling`.
 - Cartesian paths (:mod:`~dhkin.trajectory.paths`): :func:`line` (lerp + SLERP), :func:`arc`,
   :func:`arc_through`, :func:`polyline`, :func:`curve`, all parameterised by arc length; timed by
-  :func:`cartesian_trajectory` (constant tool speed) or :func:`ctraj`.
-- To joint space: :func:`ik_path` (per-point IK that keeps one branch) and :func:`resolved_rate`
-  (Jacobian tracking), reporting unreached and singular samples in a :class:`JointPathResult`.
+  :func:`cartesian_trajectory` (constant tool speed; a polyline stops at its corners or blends
+  them) or :func:`ctraj`.
+- To joint space: :func:`ik_path` (per-point IK that keeps one branch) and
+  :func:`resolved_rate_path` (Jacobian tracking), reporting unreached and singular samples in a
+  :class:`JointPathResult`. ``resolved_rate`` is the deprecated name of
+  :func:`resolved_rate_path`.
 
 Joint trajectories are :class:`Trajectory` objects (``t`` (T,), ``q``/``qd``/``qdd``
 (..., T, n)); Cartesian ones :class:`CartesianTrajectory` (``pose`` (..., T, 4, 4), ``twist`` and
@@ -46,6 +49,7 @@ from .timing import min_time as min_time
 from .timing import min_time_path as min_time_path
 from .tracking import ik_path as ik_path
 from .tracking import resolved_rate as resolved_rate
+from .tracking import resolved_rate_path as resolved_rate_path
 
 __all__ = [
     "ArcPath",
@@ -77,5 +81,6 @@ __all__ = [
     "polyline",
     "quintic",
     "resolved_rate",
+    "resolved_rate_path",
     "trapezoidal",
 ]

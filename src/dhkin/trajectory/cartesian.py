@@ -7,11 +7,14 @@ duration; :func:`ctraj` is Robotics Toolbox's straight-line ``ctraj``.
 
 from __future__ import annotations
 
+from typing import Literal
+
 import torch
 
 from ..errors import InputValueError
+from ._corners import blend_corners, stop_at_corners
 from ._types import CartesianTrajectory, TimeScaling
-from .paths import CartesianPath, line
+from .paths import CartesianPath, PolylinePath, line
 from .timing import constant_speed_scaling, duration_scaling
 
 __all__ = ["cartesian_trajectory", "ctraj", "follow"]
@@ -57,8 +60,21 @@ def cartesian_trajectory(
     duration: Tensor | float | None = None,
     profile: str = "trapezoidal",
     dt: float | None = None,
+    corners: Literal["stop", "blend"] = "stop",
 ) -> CartesianTrajectory:
     """Time a Cartesian path: constant tool speed with blended start and stop, or a duration.
+
+    A :func:`~dhkin.trajectory.polyline`'s corners (vertices where the direction of travel or
+    the rotation rate changes) cannot be taken at speed. By default (``corners="stop"``) the
+    tool comes to rest at each corner: every run between corners is timed on its own (a
+    trapezoid within ``speed``/``accel``, or ``profile`` over a share of ``duration``
+    proportional to its length) and the path passes through every vertex. With
+    ``corners="blend"`` (``speed``/``accel`` only) the tool cruises and turns each corner in a
+    parabolic blend of duration ``|Δv| / accel``: the linear acceleration stays within
+    ``accel``, the path cuts the corner and the speed dips to ``v cos(θ / 2)`` at a turn of
+    ``θ``; where segments are too short for the blends, the whole pass runs at the fastest
+    speed whose blends fit. Either way ``accel`` is the true acceleration of the returned
+    poses.
 
     Args:
         path: The path (:func:`~dhkin.trajectory.line`, :func:`~dhkin.trajectory.arc`,
@@ -74,20 +90,42 @@ def cartesian_trajectory(
         profile: Without ``speed``: ``"trapezoidal"`` (rtb's ``ctraj``), ``"quintic"`` or
             ``"linear"``.
         dt: Sample period in s when ``t`` is None.
+        corners: Polylines only: ``"stop"`` at each corner (default) or ``"blend"`` it.
 
     Returns:
         A :class:`~dhkin.trajectory.CartesianTrajectory`: ``pose`` (..., T, 4, 4), ``twist`` and
-        ``accel`` (..., T, 6) in the world frame, ``s`` (..., T) the arc length travelled.
+        ``accel`` (..., T, 6) in the world frame, ``s`` (..., T) the arc length travelled
+        (with blends: along the polyline, whose corners the tool cuts).
 
     Example:
         >>> import torch
         >>> from dhkin.trajectory import cartesian_trajectory, polyline
         >>> pts = torch.tensor([[0.4, 0.0, 0.2], [0.6, 0.0, 0.2], [0.6, 0.2, 0.2]])
         >>> tr = cartesian_trajectory(polyline(pts), speed=0.05, accel=0.5, dt=0.01)
-        >>> round(float(tr.duration), 3), round(float(tr.speed.amax()), 3)
-        (8.1, 0.05)
+        >>> round(float(tr.duration), 3), round(float(tr.speed.amax()), 3)  # stops at the corner
+        (8.2, 0.05)
+        >>> path = polyline(pts)
+        >>> tr = cartesian_trajectory(path, speed=0.05, accel=0.5, dt=0.01, corners="blend")
+        >>> round(float(tr.duration), 3), round(float(tr.accel[:, :3].norm(dim=-1).amax()), 3)
+        (8.1, 0.5)
     """
+    if corners not in ("stop", "blend"):
+        raise InputValueError(f"corners: expected 'stop' or 'blend', got {corners!r}")
     L = path.length
+    if isinstance(path, PolylinePath) and path.points.shape[-2] > 2:
+        if corners == "blend":
+            if speed is None or accel is None:
+                raise InputValueError(
+                    "corners: 'blend' needs speed and accel (a duration stops at the corners)"
+                )
+            if duration is not None:
+                raise InputValueError("duration: give either speed/accel or a duration")
+            return blend_corners(path, t, speed=speed, accel=accel, dt=dt)
+        if speed is not None and duration is not None:
+            raise InputValueError("duration: give either speed/accel or a duration")
+        return stop_at_corners(
+            path, t, speed=speed, accel=accel, duration=duration, profile=profile, dt=dt
+        )
     if speed is not None:
         if accel is None:
             raise InputValueError("accel: required with speed (the ramp acceleration, m/s²)")

@@ -6,11 +6,14 @@ Where the cruise velocity cannot be reached in the distance available, the profi
 
 - **A duration** (a time tensor ``t`` or ``duration=``): every joint takes that long. The cruise
   velocity is ``velocity`` if given, else 1.5 times the average velocity (Robotics Toolbox's
-  ``trapezoidal`` default); or, with limits ``vmax``/``amax``, the gentlest profile within
-  ``vmax`` (cruise at ``min(vmax, 2 |Δq| / T)``), checked against ``amax``.
-- **Limits only** (``vmax``, ``amax``, and a number of samples or ``dt``): the time-optimal
+  ``trapezoidal`` default); or, with limits ``qdlim``/``qddlim``, the gentlest profile within
+  ``qdlim`` (cruise at ``min(qdlim, 2 |Δq| / T)``), checked against ``qddlim``.
+- **Limits only** (``qdlim``, ``qddlim``, and a number of samples or ``dt``): the time-optimal
   trapezoid of each joint; with ``sync=True`` (default) all joints are re-timed to the slowest one
   so they arrive together, each within its own limits.
+
+The limits are named as on the robot table (``qdlim``, ``qddlim``); the old keywords ``vmax``
+and ``amax`` are deprecated aliases for one release.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ import torch
 
 from ..errors import InputShapeError, InputValueError
 from . import _trapezoid as trap
-from ._common import as_limit, as_vec, fixed_time, grid_from_duration
+from ._common import as_limit, as_vec, fixed_time, grid_from_duration, renamed
 from ._types import Trajectory
 
 __all__ = ["lspb", "min_time_duration", "trapezoidal"]
@@ -46,24 +49,37 @@ def _first_bad(mask: Tensor) -> str:
 
 
 def min_time_duration(
-    q0: Tensor, q1: Tensor, vmax: Tensor | float, amax: Tensor | float, *, sync: bool = True
+    q0: Tensor,
+    q1: Tensor,
+    qdlim: Tensor | float | None = None,
+    qddlim: Tensor | float | None = None,
+    *,
+    sync: bool = True,
+    vmax: Tensor | float | None = None,
+    amax: Tensor | float | None = None,
 ) -> Tensor:
     """Shortest rest-to-rest duration under per-joint velocity and acceleration limits.
 
     Args:
         q0: Start configuration, (..., n).
         q1: End configuration, (..., n).
-        vmax: Velocity limits, scalar or (..., n), > 0 (inf allowed: no velocity limit).
-        amax: Acceleration limits, scalar or (..., n), finite and > 0.
+        qdlim: Velocity limits, scalar or (..., n), > 0 (inf allowed: no velocity limit).
+        qddlim: Acceleration limits, scalar or (..., n), finite and > 0.
         sync: Whether to return the synchronised duration of each problem (the slowest joint),
             (...), or each joint's own, (..., n).
+        vmax: Deprecated name of ``qdlim``.
+        amax: Deprecated name of ``qddlim``.
 
     Returns:
         Durations in s: (...) if ``sync`` else (..., n).
     """
+    qdlim = renamed(qdlim, vmax, names=("qdlim", "vmax"), where="min_time_duration")
+    qddlim = renamed(qddlim, amax, names=("qddlim", "amax"), where="min_time_duration")
+    if qdlim is None or qddlim is None:
+        raise InputValueError("qdlim, qddlim: both limits are required")
     a, b = _broadcast(q0, q1, True)
-    vm = as_limit(vmax, "vmax", like=a, allow_inf=True)
-    am = as_limit(amax, "amax", like=a)
+    vm = as_limit(qdlim, "qdlim", like=a, allow_inf=True)
+    am = as_limit(qddlim, "qddlim", like=a)
     T = trap.min_time((b - a).abs(), vm, am)
     return T.amax(dim=-1) if sync else T
 
@@ -75,11 +91,13 @@ def lspb(
     *,
     duration: Tensor | float | None = None,
     velocity: Tensor | float | None = None,
-    vmax: Tensor | float | None = None,
-    amax: Tensor | float | None = None,
+    qdlim: Tensor | float | None = None,
+    qddlim: Tensor | float | None = None,
     dt: float | None = None,
     sync: bool = True,
     check: bool = True,
+    vmax: Tensor | float | None = None,
+    amax: Tensor | float | None = None,
 ) -> Trajectory:
     """Trapezoidal velocity (LSPB) trajectory from ``q0`` to ``q1``, per joint.
 
@@ -92,13 +110,15 @@ def lspb(
         velocity: With a fixed duration and no limits, the cruise speed per joint, scalar or
             (..., n), ``> |Δq| / T``; a speed above ``2 |Δq| / T`` cannot be reached and gives the
             triangular profile. Default ``1.5 |Δq| / T``.
-        vmax: Velocity limits, scalar or (..., n) rad/s or m/s (inf allowed).
-        amax: Acceleration limits, scalar or (..., n) rad/s² or m/s²; required without a fixed
-            duration.
+        qdlim: Velocity limits, scalar or (..., n) rad/s or m/s (inf allowed).
+        qddlim: Acceleration limits, scalar or (..., n) rad/s² or m/s²; required without a
+            fixed duration.
         dt: Sample period in s when ``t`` is None (limits only).
         sync: Limits only: re-time all joints of a problem to its slowest joint (True), or let
             each joint run its own time-optimal profile and then hold (False).
         check: Check the inputs for NaN and Inf.
+        vmax: Deprecated name of ``qdlim`` (warns; giving both is an error).
+        amax: Deprecated name of ``qddlim`` (warns; giving both is an error).
 
     Returns:
         A :class:`~dhkin.trajectory.Trajectory`, ``q``, ``qd``, ``qdd`` (..., T, n), with
@@ -106,28 +126,30 @@ def lspb(
         fixed duration.
 
     Raises:
-        InputValueError: A fixed duration is too short for ``vmax``/``amax`` (the message gives
-            the shortest feasible one), or ``velocity`` is too low to cover the distance.
+        InputValueError: A fixed duration is too short for ``qdlim``/``qddlim`` (the message
+            gives the shortest feasible one), or ``velocity`` is too low to cover the distance.
 
     Example:
         >>> import torch
         >>> from dhkin.trajectory import lspb
-        >>> tr = lspb(torch.zeros(2), torch.tensor([1.0, -2.0]), 101, vmax=1.0, amax=2.0)
+        >>> tr = lspb(torch.zeros(2), torch.tensor([1.0, -2.0]), 101, qdlim=1.0, qddlim=2.0)
         >>> float(tr.duration), tr.qd.abs().amax().item() <= 1.0
         (2.5, True)
     """
+    qdlim = renamed(qdlim, vmax, names=("qdlim", "vmax"), where="lspb")
+    qddlim = renamed(qddlim, amax, names=("qddlim", "amax"), where="lspb")
     a, b = _broadcast(q0, q1, check)
     delta = b - a
     dist, sign = delta.abs(), torch.sign(delta)
     fixed = duration is not None or (t is not None and not isinstance(t, int))
-    limits = vmax is not None or amax is not None
+    limits = qdlim is not None or qddlim is not None
     if velocity is not None and limits:
-        raise InputValueError("velocity: give either a cruise velocity or limits vmax/amax")
+        raise InputValueError("velocity: give either a cruise velocity or limits qdlim/qddlim")
     if fixed:
         tt, dur = fixed_time(t, duration, like=a)
         T = dur.unsqueeze(-1)
         if limits:
-            prof = _fixed_with_limits(dist, T, vmax, amax, a)
+            prof = _fixed_with_limits(dist, T, qdlim, qddlim, a)
         else:
             if velocity is None:
                 V = 1.5 * dist / T
@@ -143,19 +165,19 @@ def lspb(
             prof = trap.for_duration(dist, T, V)
         total = dur
     else:
-        if amax is None:
+        if qddlim is None:
             raise InputValueError(
-                "amax: required for a time-optimal profile (or give a duration or time tensor)"
+                "qddlim: required for a time-optimal profile (or give a duration or time tensor)"
             )
-        return time_optimal(a, b, vmax, amax, t, dt, sync=sync)
+        return time_optimal(a, b, qdlim, qddlim, t, dt, sync=sync)
     return _trajectory(a, sign, prof, tt, total)
 
 
 def time_optimal(
     a: Tensor,
     b: Tensor,
-    vmax: object,
-    amax: object,
+    qdlim: object,
+    qddlim: object,
     t: object,
     dt: float | None,
     *,
@@ -164,12 +186,12 @@ def time_optimal(
     """Time-optimal trapezoids from ``a`` to ``b`` (..., n), sampled at ``t`` or every ``dt``."""
     delta = b - a
     dist, sign = delta.abs(), torch.sign(delta)
-    vm = as_limit(_inf(a) if vmax is None else vmax, "vmax", like=a, allow_inf=True)
-    am = as_limit(amax, "amax", like=a)
+    vm = as_limit(_inf(a) if qdlim is None else qdlim, "qdlim", like=a, allow_inf=True)
+    am = as_limit(qddlim, "qddlim", like=a)
     Tj = trap.min_time(dist, vm, am)
     T = Tj.amax(dim=-1, keepdim=True) if sync else Tj
     prof = trap.for_duration(dist, T, trap.gentle_speed(dist, T, vm))
-    # rounding may put the slowest joint's blend an ulp above amax: clip it there
+    # rounding may put the slowest joint's blend an ulp above qddlim: clip it there
     prof = prof._replace(a=torch.minimum(prof.a, am))
     total = T.amax(dim=-1)
     tt = grid_from_duration(t, dt, total, like=a)
@@ -200,10 +222,10 @@ def _inf(like: Tensor) -> Tensor:
 
 
 def _fixed_with_limits(
-    dist: Tensor, T: Tensor, vmax: object, amax: object, like: Tensor
+    dist: Tensor, T: Tensor, qdlim: object, qddlim: object, like: Tensor
 ) -> trap.Profile:
-    vm = as_limit(_inf(like) if vmax is None else vmax, "vmax", like=like, allow_inf=True)
-    am = as_limit(_inf(like) if amax is None else amax, "amax", like=like, allow_inf=True)
+    vm = as_limit(_inf(like) if qdlim is None else qdlim, "qdlim", like=like, allow_inf=True)
+    am = as_limit(_inf(like) if qddlim is None else qddlim, "qddlim", like=like, allow_inf=True)
     dist, T, vm, am = torch.broadcast_tensors(dist, T, vm, am)
     moving = dist > 0
     tol = 1.0 + 64.0 * torch.finfo(like.dtype).eps
@@ -216,7 +238,7 @@ def _fixed_with_limits(
         need = trap.min_time(dist, vm, am)
         shortest = float(need.detach().amax())
         raise InputValueError(
-            f"duration: too short for the limits vmax/amax ({_first_bad(bad)}); the shortest "
+            f"duration: too short for the limits qdlim/qddlim ({_first_bad(bad)}); the shortest "
             f"feasible duration is {shortest:.6g} s"
         )
     return prof

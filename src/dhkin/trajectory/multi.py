@@ -3,17 +3,18 @@
 The motion is a sequence of straight joint-space segments, one per pair of consecutive via points,
 joined by parabolic blends (constant acceleration) centred on the interior vias:
 
-- Each segment's time comes from its slowest joint, ``T_k = max_j |Δq_kj| / qdmax_j`` (rounded up
+- Each segment's time comes from its slowest joint, ``T_k = max_j |Δq_kj| / qdlim_j`` (rounded up
   to a whole number of samples by default), or is given (``tsegment``). All joints therefore
   travel each segment together and reach (the blend around) each via at the same time.
 - Around via ``k`` the velocity changes linearly from segment ``k``'s to segment ``k + 1``'s over
-  the blend time ``w_k``: ``tacc``, or longer where ``qddmax`` requires it. The path cuts the
+  the blend time ``w_k``: ``tacc``, or longer where ``qddlim`` requires it. The path cuts the
   corner: interior vias are passed near, not through (as in Robotics Toolbox). The start and the
   end are blends from and to rest, and are reached exactly.
-- Speeds never exceed ``qdmax`` (a blend's velocity lies between its two segments'), and with
-  ``qddmax`` accelerations never exceed it; segments are lengthened where blends would overlap.
+- Speeds never exceed ``qdlim`` (a blend's velocity lies between its two segments'), and with
+  ``qddlim`` accelerations never exceed it; segments are lengthened where blends would overlap.
 
-With ``tacc=0`` the velocity jumps at the vias (reported acceleration 0), as in rtb.
+With ``tacc=0`` the velocity jumps at the vias (reported acceleration 0), as in rtb. The limits
+are named as on the robot table; rtb's ``qdmax`` and ``qddmax`` are deprecated aliases.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ import math
 import torch
 
 from ..errors import InputShapeError, InputValueError
-from ._common import as_limit, as_vec, grid_from_duration, safe_div
+from ._common import as_limit, as_vec, grid_from_duration, renamed, safe_div
 from ._types import Trajectory
 
 __all__ = ["mstraj"]
@@ -44,10 +45,10 @@ def _velocity_changes(delta: Tensor, tseg: Tensor) -> tuple[Tensor, Tensor]:
     return V, Vp[..., 1:, :] - Vp[..., :-1, :]
 
 
-def _blend_need(dV: Tensor, qddmax: Tensor | None) -> Tensor | None:
-    if qddmax is None:
+def _blend_need(dV: Tensor, qddlim: Tensor | None) -> Tensor | None:
+    if qddlim is None:
         return None
-    return (dV.abs() / _per_via(qddmax)).amax(dim=-1)
+    return (dV.abs() / _per_via(qddlim)).amax(dim=-1)
 
 
 def _per_via(lim: Tensor) -> Tensor:
@@ -60,11 +61,13 @@ def mstraj(
     dt: float,
     tacc: Tensor | float = 0.0,
     *,
-    qdmax: Tensor | float | None = None,
-    qddmax: Tensor | float | None = None,
+    qdlim: Tensor | float | None = None,
+    qddlim: Tensor | float | None = None,
     tsegment: Tensor | None = None,
     round_to_dt: bool = True,
     check: bool = True,
+    qdmax: Tensor | float | None = None,
+    qddmax: Tensor | float | None = None,
 ) -> Trajectory:
     """Trajectory through via points with parabolic blends, all joints synchronised.
 
@@ -72,14 +75,16 @@ def mstraj(
         via: Via points, (..., M + 1, n): the start, M - 1 interior vias and the goal.
         dt: Sample period in s.
         tacc: Blend time in s at each via (the start and the end included), float or
-            (..., M + 1); the least blend time where ``qddmax`` is given.
-        qdmax: Velocity limits, scalar or (..., n) rad/s or m/s; segment times follow from the
-            slowest joint. Exactly one of ``qdmax`` and ``tsegment``.
-        qddmax: Acceleration limits, scalar or (..., n) rad/s² or m/s²; blends are lengthened
+            (..., M + 1); the least blend time where ``qddlim`` is given.
+        qdlim: Velocity limits, scalar or (..., n) rad/s or m/s; segment times follow from the
+            slowest joint. Exactly one of ``qdlim`` and ``tsegment``.
+        qddlim: Acceleration limits, scalar or (..., n) rad/s² or m/s²; blends are lengthened
             to respect them.
         tsegment: Segment times, (..., M) s (each at least the mean of its two blend times).
-        round_to_dt: Round the segment times computed from ``qdmax`` up to multiples of ``dt``.
+        round_to_dt: Round the segment times computed from ``qdlim`` up to multiples of ``dt``.
         check: Check the inputs for NaN and Inf.
+        qdmax: Deprecated name of ``qdlim`` (rtb's; warns, giving both is an error).
+        qddmax: Deprecated name of ``qddlim`` (rtb's; warns, giving both is an error).
 
     Returns:
         A :class:`~dhkin.trajectory.Trajectory` sampled every ``dt`` from 0 to the end of the
@@ -90,10 +95,12 @@ def mstraj(
         >>> import torch
         >>> from dhkin.trajectory import mstraj
         >>> via = torch.tensor([[0.0, 0.0], [1.0, 2.0], [2.0, 0.0]])
-        >>> tr = mstraj(via, 0.01, 0.2, qdmax=torch.tensor([1.0, 2.0]))
+        >>> tr = mstraj(via, 0.01, 0.2, qdlim=torch.tensor([1.0, 2.0]))
         >>> tr.via_times
         tensor([0.0000, 1.1000, 2.2000])
     """
+    qdlim = renamed(qdlim, qdmax, names=("qdlim", "qdmax"), where="mstraj")
+    qddlim = renamed(qddlim, qddmax, names=("qddlim", "qddmax"), where="mstraj")
     P = as_vec(via, "via", check=check)
     if P.dim() < 2 or P.shape[-2] < 2:
         raise InputShapeError(
@@ -101,11 +108,11 @@ def mstraj(
         )
     if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
         raise InputValueError(f"dt: expected a sample period > 0 s, got {dt!r}")
-    if (qdmax is None) == (tsegment is None):
-        raise InputValueError("qdmax, tsegment: give exactly one of them")
+    if (qdlim is None) == (tsegment is None):
+        raise InputValueError("qdlim, tsegment: give exactly one of them")
     M = P.shape[-2] - 1
     delta = P[..., 1:, :] - P[..., :-1, :]
-    qdd_lim = None if qddmax is None else as_limit(qddmax, "qddmax", like=P)
+    qdd_lim = None if qddlim is None else as_limit(qddlim, "qddlim", like=P)
     w = as_limit(tacc, "tacc", like=P, allow_zero=True)
     if w.dim() > 0 and w.shape[-1] not in (1, M + 1):
         raise InputShapeError(
@@ -118,7 +125,7 @@ def mstraj(
             raise InputShapeError(f"tsegment: expected shape (..., {M}), got {tuple(tseg.shape)}")
         fixed = True
     else:
-        qd_lim = as_limit(qdmax, "qdmax", like=P)
+        qd_lim = as_limit(qdlim, "qdlim", like=P)
         tseg = (delta.abs() / _per_via(qd_lim)).amax(dim=-1)
         if round_to_dt:
             tseg = _ceil_to(tseg, dt)

@@ -429,6 +429,21 @@ class PolylinePath(CartesianPath):
         cum_e = cum.expand(*batch, cum.shape[-1])
         s = s.expand(*batch, s.shape[-1])
         idx = torch.searchsorted(cum_e[..., 1:-1].contiguous(), s.contiguous(), right=True)
+        return self.at_length(s, idx)
+
+    def at_length(self, s: Tensor, idx: Tensor) -> PathSample:
+        """Poses and derivatives (per unit ``u``) at arc lengths ``s`` on given segments.
+
+        Args:
+            s: Arc lengths from the start, (..., S) m.
+            idx: Segment of each sample, (..., S) int64 in [0, K - 1): where ``s`` sits on a
+                vertex, the caller says which of its two segments the derivatives belong to.
+
+        Returns:
+            A :class:`PathSample` (``d2`` is zero: the segments are straight).
+        """
+        L = self.length.unsqueeze(-1)
+        cum = self.cumulative
         seg = cum[..., 1:] - cum[..., :-1]
         ell = _gather(seg, idx, 0)
         s0 = _gather(cum, idx, 0)

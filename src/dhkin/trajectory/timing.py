@@ -24,7 +24,7 @@ import torch
 from ..errors import InputShapeError, InputValueError
 from . import _spline
 from . import _trapezoid as trap
-from ._common import as_limit, as_vec, fixed_time, grid_from_duration, safe_div
+from ._common import as_limit, as_vec, fixed_time, grid_from_duration, renamed, safe_div
 from ._types import TimeScaling, Trajectory
 from .lspb import _broadcast, time_optimal
 
@@ -132,62 +132,73 @@ def duration_scaling(
 def min_time(
     q0: Tensor,
     q1: Tensor,
-    vmax: Tensor | float,
-    amax: Tensor | float,
+    qdlim: Tensor | float | None = None,
+    qddlim: Tensor | float | None = None,
     t: Tensor | int | None = None,
     *,
     dt: float | None = None,
     check: bool = True,
+    vmax: Tensor | float | None = None,
+    amax: Tensor | float | None = None,
 ) -> Trajectory:
     """Time-optimal rest-to-rest joint motion, all joints arriving together.
 
-    Each joint's time-optimal trapezoid (triangular when ``vmax`` is not reached) gives its
+    Each joint's time-optimal trapezoid (triangular when ``qdlim`` is not reached) gives its
     shortest time; the slowest joint sets the duration and the others are re-timed to it with
     their gentlest profile within their limits.
 
     Args:
         q0: Start configuration, (..., n).
         q1: End configuration, (..., n).
-        vmax: Velocity limits, scalar or (..., n) (inf allowed).
-        amax: Acceleration limits, scalar or (..., n).
+        qdlim: Velocity limits, scalar or (..., n) (inf allowed).
+        qddlim: Acceleration limits, scalar or (..., n).
         t: An int number of samples over the motion, sample times (T,) from the start
             (used only to sample: the timing is the optimal one), or None with ``dt``.
         dt: Sample period in s when ``t`` is None.
         check: Check the inputs for NaN and Inf.
+        vmax: Deprecated name of ``qdlim``.
+        amax: Deprecated name of ``qddlim``.
 
     Returns:
         A :class:`~dhkin.trajectory.Trajectory` with ``duration`` (...) the minimum time.
     """
+    qdlim = renamed(qdlim, vmax, names=("qdlim", "vmax"), where="min_time")
+    qddlim = renamed(qddlim, amax, names=("qddlim", "amax"), where="min_time")
+    if qdlim is None or qddlim is None:
+        raise InputValueError("qdlim, qddlim: both limits are required")
     a, b = _broadcast(q0, q1, check)
-    return time_optimal(a, b, vmax, amax, t, dt, sync=True)
+    return time_optimal(a, b, qdlim, qddlim, t, dt, sync=True)
 
 
 def min_time_path(
     path: Tensor,
-    vmax: Tensor | float,
-    amax: Tensor | float,
+    qdlim: Tensor | float | None = None,
+    qddlim: Tensor | float | None = None,
     t: Tensor | int | None = None,
     *,
     dt: float | None = None,
     s: Tensor | None = None,
     curvature_share: float = 0.5,
     check: bool = True,
+    vmax: Tensor | float | None = None,
+    amax: Tensor | float | None = None,
 ) -> Trajectory:
     """Fastest constant-speed timing of a sampled joint-space path under per-joint limits.
 
     The samples are joined by a natural cubic spline ``q(u)`` (C2). With ``|q'_j| <= D1_j`` and
     ``|q''_j| <= D2_j`` its exact bounds over the whole path, joint ``j`` moves at
-    ``|q'_j| u̇ <= vmax_j`` and accelerates at ``|q'_j ü + q''_j u̇²| <= amax_j`` whenever
-    ``u̇ <= min_j vmax_j / D1_j`` and ``u̇² <= share * amax_j / D2_j`` (the cruise speed, the
-    largest that satisfies both) and ``|ü| <= min_j (amax_j - D2_j u̇²) / D1_j`` (the ramps).
+    ``|q'_j| u̇ <= qdlim_j`` and accelerates at ``|q'_j ü + q''_j u̇²| <= qddlim_j`` whenever
+    ``u̇ <= min_j qdlim_j / D1_j`` and ``u̇² <= share * qddlim_j / D2_j`` (the cruise speed,
+    the largest that satisfies both) and ``|ü| <= min_j (qddlim_j - D2_j u̇²) / D1_j`` (the
+    ramps).
     So no joint limit is ever exceeded, and the path parameter runs at one constant speed
     between an acceleration and a deceleration ramp.
 
     Args:
         path: Joint configurations along the path, (..., S, n), S >= 2, e.g. the ``q`` of a
             Cartesian path converted to joint space.
-        vmax: Velocity limits, scalar or (..., n) (inf allowed).
-        amax: Acceleration limits, scalar or (..., n).
+        qdlim: Velocity limits, scalar or (..., n) (inf allowed).
+        qddlim: Acceleration limits, scalar or (..., n).
         t: An int number of samples over the motion, sample times (T,) s from the start, or None
             with ``dt``.
         dt: Sample period in s when ``t`` is None.
@@ -196,11 +207,17 @@ def min_time_path(
         curvature_share: Share of each acceleration limit reserved for the centripetal term
             ``q'' u̇²`` at cruise speed, in (0, 1).
         check: Check the inputs for NaN and Inf.
+        vmax: Deprecated name of ``qdlim``.
+        amax: Deprecated name of ``qddlim``.
 
     Returns:
         A :class:`~dhkin.trajectory.Trajectory` with ``q``, ``qd``, ``qdd`` (..., T, n) and
         ``duration`` (...); ``q`` passes through the samples.
     """
+    qdlim = renamed(qdlim, vmax, names=("qdlim", "vmax"), where="min_time_path")
+    qddlim = renamed(qddlim, amax, names=("qddlim", "amax"), where="min_time_path")
+    if qdlim is None or qddlim is None:
+        raise InputValueError("qdlim, qddlim: both limits are required")
     Q = as_vec(path, "path", check=check)
     if Q.dim() < 2 or Q.shape[-2] < 2:
         raise InputShapeError(f"path: expected shape (..., S, n) with S >= 2, got {tuple(Q.shape)}")
@@ -208,8 +225,8 @@ def min_time_path(
         raise InputValueError(
             f"curvature_share: expected a value in (0, 1), got {curvature_share!r}"
         )
-    vm = as_limit(vmax, "vmax", like=Q, allow_inf=True)
-    am = as_limit(amax, "amax", like=Q)
+    vm = as_limit(qdlim, "qdlim", like=Q, allow_inf=True)
+    am = as_limit(qddlim, "qddlim", like=Q)
     if s is None:
         chord = torch.linalg.vector_norm(Q[..., 1:, :] - Q[..., :-1, :], dim=-1)
         total = chord.sum(dim=-1, keepdim=True)

@@ -3,8 +3,10 @@
 - :func:`ik_path` solves IK at every sample. Numerically (:func:`dhkin.ik.solve`), each point is
   warm-started from the last reached one, which keeps the arm on one IK branch; in closed form
   (:func:`dhkin.ik.analytic`), the branch index of the first point is kept along the path.
-- :func:`resolved_rate` integrates ``q̇ = J⁺ (v_d + K e)`` (damped least squares) from a start
-  configuration: the Jacobian alternative to per-point IK.
+- :func:`resolved_rate_path` integrates ``q̇ = J⁺ (v_d + K e)`` (damped least squares) from a
+  start configuration: the Jacobian alternative to per-point IK. (:func:`dhkin.resolved_rate`
+  is one such rate step; ``dhkin.trajectory.resolved_rate`` is the deprecated name of
+  :func:`resolved_rate_path`.)
 
 Both return a :class:`~dhkin.trajectory.JointPathResult` that reports, per sample, where the path
 leaves the workspace or the joint limits (``reached`` False), crosses a singularity (``singular``:
@@ -21,6 +23,7 @@ Joint limits are respected and never wrapped; continuous joints are unwrapped al
 from __future__ import annotations
 
 import math
+import warnings
 from typing import TYPE_CHECKING, Any, Literal
 
 import torch
@@ -33,7 +36,7 @@ from ._types import CartesianTrajectory, JointPathResult, Trajectory
 if TYPE_CHECKING:
     from ..dh import DHRobot
 
-__all__ = ["ik_path", "resolved_rate"]
+__all__ = ["ik_path", "resolved_rate", "resolved_rate_path"]
 
 Tensor = torch.Tensor
 
@@ -298,10 +301,13 @@ def _ik_numeric(
     poses = target.pose
     start = None if q0 is None else _check_q0(robot, q0, poses)
     goals = poses[..., :3, 3] if position_only else poses
-    key = "position" if position_only else "T_goal"
 
     def run(g: Tensor, q_init: Tensor | None, **extra: Any) -> tuple[Tensor, Tensor]:
-        res = solve(robot, **{key: g}, q0=q_init, **{**kwargs, **extra})
+        kw = {**kwargs, **extra}
+        if position_only:
+            res = solve(robot, position=g, q0=q_init, **kw)
+        else:
+            res = solve(robot, g, q0=q_init, **kw)
         return res.q, res.success
 
     # 1. one batched solve of every sample: which samples are reachable at all
@@ -420,7 +426,7 @@ def _ik_analytic(
 # ------------------------------------------------------------------------------ resolved rate
 
 
-def resolved_rate(
+def resolved_rate_path(
     robot: DHRobot,
     target: CartesianTrajectory,
     q0: Tensor,
@@ -433,7 +439,10 @@ def resolved_rate(
     rot_tol: float = 1e-2,
     jump_tol: float = 0.1,
 ) -> JointPathResult:
-    """Track a Cartesian trajectory by resolved-rate control: ``q̇ = J⁺ (v_d + K e)``.
+    """Convert a Cartesian trajectory to joint space by resolved-rate tracking.
+
+    The tracking law is ``q̇ = J⁺ (v_d + K e)``: the rate step of :func:`dhkin.resolved_rate`
+    with a pose-error feedback, integrated along the trajectory.
 
     From ``q0``, each step integrates (explicit Euler over the trajectory's own time steps) the
     joint rate that realises the desired twist ``v_d`` plus a correction ``K e`` of the pose
@@ -517,3 +526,21 @@ def resolved_rate(
         qd=QD,
         qdd=_fd(QD, t),
     )
+
+
+def resolved_rate(
+    robot: DHRobot, target: CartesianTrajectory, q0: Tensor, **kwargs: Any
+) -> JointPathResult:
+    """Deprecated name of :func:`resolved_rate_path` (removed in the next release).
+
+    Emits a :class:`DeprecationWarning` and returns ``resolved_rate_path(robot, target, q0,
+    **kwargs)``. (:func:`dhkin.resolved_rate`, one damped-least-squares rate step, keeps its
+    name.)
+    """
+    warnings.warn(
+        "dhkin.trajectory.resolved_rate is deprecated and will be removed in the next release; "
+        "use dhkin.trajectory.resolved_rate_path",
+        DeprecationWarning,
+        stacklevel=2,
+    )
+    return resolved_rate_path(robot, target, q0, **kwargs)
