@@ -179,27 +179,143 @@ def test_twists_are_derivatives_of_poses(kind: str) -> None:
     assert float(err_a.quantile(0.98)) < 1e-3
 
 
-def test_polyline_constant_tool_speed_on_cruise() -> None:
-    pts = torch.tensor(
-        [[0.4, 0.0, 0.2], [0.6, 0.0, 0.2], [0.6, 0.2, 0.2], [0.5, 0.3, 0.25]], dtype=F64
-    )
+def assert_true_derivatives(
+    tr: CartesianTrajectory, accel: float | None = None, tol_v: float = 1e-6
+) -> None:
+    """``twist`` and ``accel`` are the time derivatives of the returned poses.
+
+    On a uniform grid: central differences of the poses equal ``twist`` and those of ``twist``
+    equal ``accel`` to O(dt²) wherever ``accel`` is continuous over the stencil; where it
+    jumps (a ramp starting or ending) they err by at most the jump. A velocity jump (an
+    impulse missing from ``accel``) fails both. (``tol_v``: the O(dt² |w|³) error of the
+    differenced rotations.) With ``accel``, second differences of the
+    positions (averages of the true acceleration) stay within that limit.
+    """
+    dt = float(tr.t[1] - tr.t[0])
+    fd_v = numeric_twist(tr)
+    fd_a = torch.gradient(tr.twist, spacing=(tr.t,), dim=-2)[0]
+    jump = torch.zeros(tr.t.shape, dtype=F64)
+    jump[1:-1] = (tr.accel[2:] - tr.accel[:-2]).abs().amax(-1)
+    jump[0] = jump[-1] = math.inf  # one-sided differences at the ends
+    smooth = jump < 1e-9
+    assert float(smooth.double().mean()) > 0.9
+    err_v = (fd_v - tr.twist).abs().amax(-1)
+    err_a = (fd_a - tr.accel).abs().amax(-1)
+    assert float(err_v[smooth].amax()) < tol_v
+    assert float(err_a[smooth].amax()) < 1e-9
+    rough = ~smooth
+    rough[0] = rough[-1] = False
+    assert bool((err_v[rough] <= jump[rough] * dt + 1e-9).all())
+    assert bool((err_a[rough] <= jump[rough] + 1e-9).all())
+    if accel is not None:
+        p = tr.pose[:, :3, 3]
+        second = (p[2:] - 2.0 * p[1:-1] + p[:-2]) / (dt * dt)
+        assert float(torch.linalg.vector_norm(second, dim=-1).amax()) <= accel * (1 + 1e-6)
+        lin = torch.linalg.vector_norm(tr.accel[:, :3], dim=-1)
+        assert float(lin.amax()) <= accel * (1 + 1e-12)
+
+
+# the docstring's example: one 90 degree corner
+CORNER = torch.tensor([[0.4, 0.0, 0.2], [0.6, 0.0, 0.2], [0.6, 0.2, 0.2]], dtype=F64)
+
+
+def test_polyline_stops_at_corners_by_default() -> None:
     speed, accel = 0.05, 0.5
-    tr = cartesian_trajectory(polyline(pts), speed=speed, accel=accel, dt=0.01)
-    L = 0.2 + 0.2 + math.sqrt(0.01 + 0.01 + 0.0025)
-    assert math.isclose(float(tr.duration), L / speed + speed / accel, rel_tol=1e-12)
-    ramp = speed / accel
-    cruise = (tr.t > ramp + 1e-9) & (tr.t < float(tr.duration) - ramp - 1e-9)
-    assert int(cruise.sum()) > 600
+    tr = cartesian_trajectory(polyline(CORNER), speed=speed, accel=accel, dt=0.01)
+    # two rest-to-rest trapezoids of 0.2 m: 2 (L / v + v / a)
+    assert math.isclose(float(tr.duration), 2 * (0.2 / speed + speed / accel), rel_tol=1e-12)
+    k = int(torch.argmin((tr.t - 4.1).abs()))
+    assert float(tr.speed[k]) < 1e-12  # at rest on the corner ...
+    torch.testing.assert_close(tr.pose[k, :3, 3], CORNER[1], rtol=0, atol=1e-12)  # ... on it
+    cruise = (tr.speed > speed * (1 - 1e-12)).sum()
+    assert int(cruise) > 600 and float(tr.speed.amax()) <= speed * (1 + 1e-12)
+    assert_true_derivatives(tr, accel)
+    # the same with a duration (each run gets its share) and every profile
+    for profile in ("trapezoidal", "quintic"):
+        td = cartesian_trajectory(
+            polyline(CORNER), torch.linspace(0.0, 4.0, 4001, dtype=F64), profile=profile
+        )
+        assert float(td.speed[2000]) < 1e-12
+        torch.testing.assert_close(td.pose[2000, :3, 3], CORNER[1], rtol=0, atol=1e-12)
+        if profile == "trapezoidal":
+            assert_true_derivatives(td)
+        else:  # accel continuous (0 at the corner); the jerk turns there: O(dt jerk)
+            err = (torch.gradient(td.twist, spacing=(td.t,), dim=0)[0] - td.accel)[1:-1]
+            assert float(err.abs().amax()) < 1e-3
+            assert float(err.abs().amax(-1).quantile(0.99)) < 1e-6
+
+
+def test_polyline_blends_corners_within_accel() -> None:
+    speed, accel = 0.05, 0.5
+    tr = cartesian_trajectory(polyline(CORNER), speed=speed, accel=accel, dt=0.001, corners="blend")
+    # cruise all the way: the duration of one trapezoid over the whole length
+    assert math.isclose(float(tr.duration), 0.4 / speed + speed / accel, rel_tol=1e-12)
+    assert_true_derivatives(tr, accel)
+    # the blend turns the velocity in |dv| / a = v sqrt(2) / a; at its centre the speed is
+    # v cos(45°) and the tool passes |dv| tau / 8 from the vertex (textbook parabolic blend)
+    tau = speed * math.sqrt(2) / accel
+    off = torch.linalg.vector_norm(tr.pose[:, :3, 3] - CORNER[1], dim=-1)
+    assert float(off.amin()) == pytest.approx(speed * math.sqrt(2) * tau / 8, rel=1e-3)
+    assert float(tr.speed.amin(dim=0)) == 0.0
+    inner = (tr.t > speed / accel + 1e-9) & (tr.t < tr.duration - speed / accel - 1e-9)
+    assert float(tr.speed[inner].amin()) == pytest.approx(speed * math.cos(math.pi / 4), rel=1e-3)
+    blending = (tr.t - (0.2 / speed + 0.5 * speed / accel)).abs() < tau / 2  # around the vertex
+    cruise = inner & ~blending
     torch.testing.assert_close(
         tr.speed[cruise], torch.full_like(tr.speed[cruise], speed), rtol=0, atol=1e-12
     )
-    assert bool((tr.speed <= speed * (1 + 1e-12)).all())
-    # blended start and stop: at rest at both ends, ramping at accel
-    assert float(tr.speed[0]) == 0.0 and float(tr.speed[-1]) == 0.0
-    torch.testing.assert_close(tr.pose[0, :3, 3], pts[0])
-    torch.testing.assert_close(tr.pose[-1, :3, 3], pts[-1])
-    lin = torch.linalg.vector_norm(tr.accel[:, :3], dim=-1)
-    assert float(lin[tr.t < ramp - 1e-9].amax()) == pytest.approx(accel, rel=1e-12)
+    torch.testing.assert_close(tr.pose[-1, :3, 3], CORNER[-1], rtol=0, atol=1e-12)
+
+
+def test_blended_corners_turn_the_orientation_too_and_short_segments_slow_the_pass() -> None:
+    pts = torch.tensor([[0, 0, 0], [1, 0, 0], [1, 1, 0], [2, 1, 1.0], [2, 1, 1.05]], dtype=F64)
+    theta = torch.linspace(0.0, 1.5, 5, dtype=F64)
+    rots = rotvec_to_matrix(torch.stack((0.3 * theta, -theta, 0.5 * theta), -1))
+    speed, accel = 0.5, 1.0
+    for corners in ("stop", "blend"):
+        tr = cartesian_trajectory(
+            polyline(0.2 * pts, rots), speed=speed, accel=accel, dt=0.001, corners=corners
+        )
+        assert bool(is_transform(tr.pose, atol=1e-12).all())
+        assert_true_derivatives(tr, accel, tol_v=1e-4)
+        torch.testing.assert_close(tr.pose[-1, :3, :3], rots[-1], rtol=0, atol=1e-12)
+    # blend: the last segment (0.01 m) holds half a blend and the stop ramp,
+    # 0.01 >= v^2 (g + 1) / (2 a) with g = |u_out - u_in| at the last corner
+    u_in = torch.tensor([1.0, 0.0, 1.0], dtype=F64) / math.sqrt(2)
+    g = float(torch.linalg.vector_norm(torch.tensor([0.0, 0.0, 1.0], dtype=F64) - u_in))
+    assert float(tr.speed.amax()) == pytest.approx(math.sqrt(2 * accel * 0.01 / (g + 1)), rel=1e-6)
+
+
+def test_corners_batched_equal_looped_and_collinear_vertices_are_not_corners() -> None:
+    straight = torch.tensor([[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.3, 0.0, 0.0]], dtype=F64)
+    batch = torch.stack((straight, CORNER))
+    for corners in ("stop", "blend"):
+        kw: dict[str, Any] = {"speed": 0.05, "accel": 0.5, "dt": 0.01, "corners": corners}
+        both = cartesian_trajectory(polyline(batch), **kw)
+        for i in range(2):
+            one = cartesian_trajectory(polyline(batch[i]), **kw)
+            n = one.t.shape[0]
+            torch.testing.assert_close(both.pose[i, :n], one.pose, rtol=0, atol=1e-12)
+            torch.testing.assert_close(both.twist[i, :n], one.twist, rtol=0, atol=1e-12)
+            torch.testing.assert_close(both.accel[i, :n], one.accel, rtol=0, atol=1e-12)
+            torch.testing.assert_close(both.duration[i], one.duration)
+        # the straight polyline is one trapezoid: no stop at its middle vertex
+        assert math.isclose(float(both.duration[0]), 0.3 / 0.05 + 0.1, rel_tol=1e-12)
+
+
+def test_corner_options_errors() -> None:
+    with pytest.raises(dhkin.DHKinError, match="corners"):
+        cartesian_trajectory(polyline(CORNER), speed=0.1, accel=1.0, dt=0.1, corners="fly")  # type: ignore[arg-type]
+    with pytest.raises(dhkin.DHKinError, match="corners"):
+        cartesian_trajectory(polyline(CORNER), 11, duration=2.0, corners="blend")
+    spin = torch.stack(
+        [
+            make_transform(rotz(torch.tensor(a, dtype=F64)), p)
+            for a, p in ((0.0, CORNER[0]), (0.0, CORNER[1]), (1.0, CORNER[1]), (1.0, CORNER[2]))
+        ]
+    )
+    with pytest.raises(dhkin.DHKinError, match="nonzero length"):
+        cartesian_trajectory(polyline(spin), speed=0.1, accel=1.0, dt=0.1, corners="blend")
 
 
 def test_short_path_gives_a_triangular_speed_profile() -> None:
@@ -413,3 +529,127 @@ def test_cartesian_input_errors() -> None:
         ik_path(planar_2r(), tr.pose)  # type: ignore[arg-type]
     with pytest.raises(dhkin.DHKinError, match="vertices"):
         polyline(torch.zeros(3, 3, dtype=F64))
+
+
+# ------------------------------------------------------------- branch continuity on the PUMA
+
+
+def puma_line(dt: float) -> CartesianTrajectory:
+    """The newcomer's line: tool pointing down, y from -0.20 to 0.25 m, at 0.1 m/s."""
+    down = rotx(torch.tensor(math.pi, dtype=F64))
+    A = pose(down, [0.45, -0.20, -0.10])
+    B = pose(down, [0.45, 0.25, -0.10])
+    return cartesian_trajectory(line(A, B), speed=0.1, accel=0.5, dt=dt)
+
+
+def test_analytic_ik_path_takes_the_2pi_equivalent_nearest_the_previous_sample() -> None:
+    puma = dhkin.load_robot("puma560")
+    tr = puma_line(0.01)
+    res = ik_path(puma, tr, method="analytic")
+    q = res.trajectory.q
+    # q6 passes pi near sample 360 (where it used to jump to -pi): it continues to 3.355,
+    # inside its +-4.643 limit
+    assert bool(res.ok), (res.jump_indices, res.unreached_indices, res.singular_indices)
+    assert float(q[:, 5].amax()) == pytest.approx(3.3549, abs=1e-3)
+    assert float(q[:, 5].amax()) > math.pi
+    assert float((q[1:] - q[:-1]).abs().amax()) < 0.02
+    assert bool(puma.within_limits(q).all())
+    torch.testing.assert_close(puma.fk(q), tr.pose, rtol=0, atol=1e-9)
+    # the numeric ik_path, warm-started on the same branch, finds the same joint path
+    coarse = puma_line(0.1)
+    a = ik_path(puma, coarse, method="analytic")
+    n = ik_path(puma, coarse, q0=a.trajectory.q[0], pos_tol=1e-9, rot_tol=1e-9)
+    assert bool(a.ok) and bool(n.ok)
+    torch.testing.assert_close(n.trajectory.q, a.trajectory.q, rtol=0, atol=1e-6)
+
+
+def test_ik_path_reports_exactly_the_unreachable_samples_of_a_puma_line() -> None:
+    # lines running out of the PUMA's reach; the closed form says which samples it can reach
+    puma = dhkin.load_robot("puma560")
+    down = rotx(torch.tensor(math.pi, dtype=F64))
+    A = pose(down, [0.45, -0.20, -0.10])
+    ends = torch.stack((pose(down, [1.41, -0.20, -0.10]), pose(down, [0.30, 0.60, 0.60])))
+    tr = cartesian_trajectory(line(A.expand(2, 4, 4), ends), 40, duration=2.0, profile="linear")
+    reachable = dhkin.ik.analytic(puma, tr.pose).valid.any(dim=-1)
+    assert 5 < int((~reachable).sum()) < 70
+    res = ik_path(puma, tr, generator=torch.Generator().manual_seed(1))
+    torch.testing.assert_close(res.reached, reachable, rtol=0, atol=0)
+    assert bool(torch.isfinite(res.trajectory.q).all())
+    # reached samples are solved to tolerance, one branch: no jumps among them
+    assert float(res.pos_err[res.reached].amax()) < 1e-4
+    assert not bool((res.jump & res.reached & torch.roll(res.reached, 1, -1)).any())
+
+
+# --------------------------------------------------------------------- goals must be rigid
+
+
+def bad_poses() -> dict[str, torch.Tensor]:
+    scaled = T1.clone()
+    scaled[:3, :3] *= 1.5  # geodesic_angle(1.5 R, R) is 0: only a rigidity check sees it
+    last = T1.clone()
+    last[3, 0] = 0.2
+    mirror = T1.clone()
+    mirror[:3, 2] *= -1.0  # orthonormal, det -1
+    return {"scaled": scaled, "last row": last, "mirror": mirror}
+
+
+@pytest.mark.parametrize("kind", ["scaled", "last row", "mirror"])
+def test_paths_reject_poses_that_are_not_rigid(kind: str) -> None:
+    bad = bad_poses()[kind]
+    axis = torch.tensor([0.0, 0.0, 1.0], dtype=F64)
+    calls = {
+        "end": lambda: line(T0, bad),
+        "start": lambda: arc(bad, torch.zeros(3, dtype=F64), axis, 1.0),
+        "vertices": lambda: polyline(torch.stack((T0, bad))),
+        "orientation": lambda: curve(torch.eye(3, dtype=F64), bad[:3, :3]),
+    }
+    for name, call in calls.items():
+        if name == "orientation" and kind == "last row":
+            continue  # a rotation has no last row
+        with pytest.raises(dhkin.errors.InputValueError, match=name):
+            call()
+    with pytest.raises(dhkin.errors.InputValueError, match="start"):
+        ctraj(bad, T1, 5)
+    line(T0, bad, check=False)  # check=False skips the value checks, as documented
+
+
+def test_joint_path_conversions_reject_targets_that_are_not_rigid() -> None:
+    arm = planar_2r()
+    tr = line_2r([0.2, 0.6, 0.0], samples=5)
+    pose_ = tr.pose.clone()
+    pose_[2, :3, :3] *= 1.5
+    bad = CartesianTrajectory(
+        t=tr.t, pose=pose_, twist=tr.twist, accel=tr.accel, s=tr.s, duration=tr.duration
+    )
+    q0 = torch.tensor([-0.5, 1.2], dtype=F64)
+    for call in (
+        lambda: ik_path(arm, bad, q0=q0, position_only=True),
+        lambda: ik_path(arm, bad, q0=q0, method="analytic", position_only=True),
+        lambda: resolved_rate_path(arm, bad, q0, position_only=True),
+    ):
+        with pytest.raises(dhkin.errors.InputValueError, match=r"target\.pose"):
+            call()
+    # float32 poses are rigid to 1e-4
+    A32 = tr.pose[0].float()
+    assert bool(is_transform(line(A32, tr.pose[-1].float()).sample(3), atol=1e-5).all())
+
+
+def test_resolved_rate_is_a_deprecated_alias_of_resolved_rate_path() -> None:
+    from dhkin.trajectory import resolved_rate
+
+    arm = planar_2r()
+    tr = line_2r([0.2, 0.6, 0.0], samples=21)
+    q0 = ik_path(
+        arm, tr, q0=torch.tensor([-0.5, 1.2], dtype=F64), method="analytic", position_only=True
+    ).trajectory.q[0]
+    new = resolved_rate_path(arm, tr, q0, position_only=True, gain=5.0)
+    with pytest.warns(DeprecationWarning, match="resolved_rate_path"):
+        old = resolved_rate(arm, tr, q0, position_only=True, gain=5.0)
+    for a, b in (
+        (new.trajectory.q, old.trajectory.q),
+        (new.trajectory.qd, old.trajectory.qd),
+        (new.reached, old.reached),
+        (new.pos_err, old.pos_err),
+    ):
+        torch.testing.assert_close(a, b, rtol=0, atol=0)
+    assert dhkin.resolved_rate is not resolved_rate  # dhkin.velocity's rate step keeps its name
