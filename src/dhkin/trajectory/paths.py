@@ -11,8 +11,8 @@ with respect to ``u`` as twists in the world frame, rows ``(v, w)``:
   points); the orientation turns with the arc (``"rotate"``, so a tool normal to a cylinder stays
   normal) or stays fixed.
 - :func:`polyline`: straight segments through vertices (poses, or points with one orientation);
-  the speed is constant but its direction changes abruptly at the corners (the impulse there is
-  not in the reported acceleration).
+  the direction changes abruptly at the corners, so
+  :func:`~dhkin.trajectory.cartesian_trajectory` stops there (default) or blends them.
 - :func:`curve`: a smooth (C2) curve through sampled points, a natural cubic spline
   re-parameterised by its arc length, e.g. a measured surface profile.
 

@@ -1,8 +1,13 @@
 """From a Cartesian trajectory to joint space: per-point IK, or resolved-rate tracking.
 
-- :func:`ik_path` solves IK at every sample. Numerically (:func:`dhkin.ik.solve`), each point is
-  warm-started from the last reached one, which keeps the arm on one IK branch; in closed form
-  (:func:`dhkin.ik.analytic`), the branch index of the first point is kept along the path.
+- :func:`ik_path` solves IK at every sample. Numerically (:func:`dhkin.ik.solve`), one batched
+  solve of all samples first finds the reachable ones; those are then solved in order, each
+  warm-started from the last reached one, which keeps the arm on one IK branch, and the rest
+  get one more batched short local attempt (their best effort near the path), so an
+  unreachable sample costs no sequential solve. In closed form (:func:`dhkin.ik.analytic`), the
+  branch index of the first point is kept along the path.
+- Either way, each revolute joint takes, of the 2π-equivalents of its value inside the limits,
+  the one nearest the previous sample, so a wrist passing ±π goes on where its limits allow.
 - :func:`resolved_rate_path` integrates ``q̇ = J⁺ (v_d + K e)`` (damped least squares) from a
   start configuration: the Jacobian alternative to per-point IK. (:func:`dhkin.resolved_rate`
   is one such rate step; ``dhkin.trajectory.resolved_rate`` is the deprecated name of
@@ -17,7 +22,8 @@ Joint velocities are the task part ``J⁺ v_d`` plus, for redundant arms, the nu
 the finite-difference velocity of the solved ``q``; accelerations likewise with
 ``J⁺ (a_d - J̇ q̇)``. The pseudo-inverse is damped only near singularities (the damping rises as
 the smallest singular value falls below ``singular_tol``), so it is exact elsewhere.
-Joint limits are respected and never wrapped; continuous joints are unwrapped along the path.
+Joint limits are respected; continuous joints are unwrapped along the path. Target poses must be
+rigid transforms (an :class:`~dhkin.errors.InputValueError` otherwise).
 """
 
 from __future__ import annotations
@@ -266,13 +272,17 @@ def ik_path(
         jump_tol: Largest unexplained joint step (rad or m) between samples before it is
             reported as a ``jump``.
         **solve_kwargs: Passed to :func:`dhkin.ik.solve` (``pos_tol``, ``rot_tol``,
-            ``max_iters``, ``generator``, ...) or :func:`dhkin.ik.analytic` (``tol``).
+            ``max_iters``, ``generator``, ...) or :func:`dhkin.ik.analytic` (its tolerances).
 
     Returns:
         A :class:`~dhkin.trajectory.JointPathResult`: the joint trajectory (..., T, n), and
         per sample ``reached`` (the solver's success, or the kept branch's validity),
         ``singular``, ``jump``, errors and ``branch`` (closed form). ``q`` at an unreached
         sample is the solver's best effort (numeric) or the nearest reached value (closed form).
+
+    Raises:
+        InputValueError: ``target`` is not a CartesianTrajectory, or a pose of it is not a rigid
+            transform (within 1e-6 per entry in float64, 1e-4 in float32).
     """
     tgt = _check_target(target)
     if method == "numeric":
