@@ -388,10 +388,9 @@ def test_ik_path_keeps_one_branch_on_a_2r_line(method: Literal["numeric", "analy
     arm = planar_2r()
     tr = line_2r([0.2, 0.6, 0.0])
     kw: dict[str, Any] = {"pos_tol": 1e-10} if method == "numeric" else {}
-    for q0, sign in (
-        (torch.tensor([-0.5, 1.2], dtype=F64), 1.0),
-        (torch.tensor([0.5, -1.2], dtype=F64), -1.0),
-    ):
+    starts = torch.tensor([[-0.5, 1.2], [0.5, -1.2]], dtype=F64)
+    looped: list[torch.Tensor] = []
+    for q0, sign in zip(starts, (1.0, -1.0), strict=True):
         res = ik_path(arm, tr, q0=q0, method=method, position_only=True, **kw)
         q = res.trajectory.q
         assert bool(res.ok) and res.unreached_indices == [] and res.jump_indices == []
@@ -401,6 +400,11 @@ def test_ik_path_keeps_one_branch_on_a_2r_line(method: Literal["numeric", "analy
         assert float(step) < 0.1  # no jumps
         fd = torch.gradient(q, spacing=(tr.t,), dim=0)[0]
         assert torch.allclose(fd[1:-1], res.trajectory.qd[1:-1], atol=1e-2)
+        looped.append(q)
+    # a batch of start configurations broadcasts against one target: one branch each
+    both = ik_path(arm, tr, q0=starts, method=method, position_only=True, **kw)
+    assert both.trajectory.q.shape == (2, 41, 2) and bool(both.ok.all())
+    torch.testing.assert_close(both.trajectory.q, torch.stack(looped), rtol=0, atol=1e-8)
 
 
 @pytest.mark.parametrize("method", ["analytic", "numeric"])

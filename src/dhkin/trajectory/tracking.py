@@ -311,6 +311,11 @@ def _ik_numeric(
     poses = target.pose
     start = None if q0 is None else _check_q0(robot, q0, poses)
     goals = poses[..., :3, 3] if position_only else poses
+    tail = goals.shape[-1:] if position_only else goals.shape[-2:]
+    T = goals.shape[-len(tail) - 1]
+    if start is not None:  # q0 broadcasts against the targets' batch
+        batch = torch.broadcast_shapes(goals.shape[: -len(tail) - 1], start.shape[:-1])
+        goals = goals.expand(*batch, T, *tail)
 
     def run(g: Tensor, q_init: Tensor | None, **extra: Any) -> tuple[Tensor, Tensor]:
         kw = {**kwargs, **extra}
@@ -323,9 +328,8 @@ def _ik_numeric(
     # 1. one batched solve of every sample: which samples are reachable at all
     q_all, reachable = run(goals, None)
     batch = reachable.shape[:-1]
-    T, n = reachable.shape[-1], robot.n
+    n = robot.n
     B = math.prod(batch)
-    tail = goals.shape[-1:] if position_only else goals.shape[-2:]
     flat_goals = goals.reshape(B, T, *tail)
     flat_q = q_all.reshape(B, T, n)
     flat_ok = reachable.reshape(B, T)
@@ -424,6 +428,8 @@ def _ik_analytic(
             b = torch.argmin(dist, dim=-1)
     T = qa.shape[-3]
     n = qa.shape[-1]
+    qa = qa.expand(*b.shape, T, k, n)  # q0 may broadcast the batch
+    valid = valid.expand(*b.shape, T, k)
     bi = b[..., None, None, None].expand(*b.shape, T, 1, n)
     q = torch.take_along_dim(qa, bi, dim=-2).squeeze(-2)  # (..., T, n)
     reached = torch.take_along_dim(valid, b[..., None, None].expand(*b.shape, T, 1), dim=-1)
