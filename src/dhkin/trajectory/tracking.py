@@ -1,10 +1,17 @@
 """From a Cartesian trajectory to joint space: per-point IK, or resolved-rate tracking.
 
-- :func:`ik_path` solves IK at every sample. Numerically (:func:`dhkin.ik.solve`), each point is
-  warm-started from the last reached one, which keeps the arm on one IK branch; in closed form
-  (:func:`dhkin.ik.analytic`), the branch index of the first point is kept along the path.
-- :func:`resolved_rate` integrates ``q̇ = J⁺ (v_d + K e)`` (damped least squares) from a start
-  configuration: the Jacobian alternative to per-point IK.
+- :func:`ik_path` solves IK at every sample. Numerically (:func:`dhkin.ik.solve`), one batched
+  solve of all samples first finds the reachable ones; those are then solved in order, each
+  warm-started from the last reached one, which keeps the arm on one IK branch, and the rest
+  get one more batched short local attempt (their best effort near the path), so an
+  unreachable sample costs no sequential solve. In closed form (:func:`dhkin.ik.analytic`), the
+  branch index of the first point is kept along the path.
+- Either way, each revolute joint takes, of the 2π-equivalents of its value inside the limits,
+  the one nearest the previous sample, so a wrist passing ±π goes on where its limits allow.
+- :func:`resolved_rate_path` integrates ``q̇ = J⁺ (v_d + K e)`` (damped least squares) from a
+  start configuration: the Jacobian alternative to per-point IK. (:func:`dhkin.resolved_rate`
+  is one such rate step; ``dhkin.trajectory.resolved_rate`` is the deprecated name of
+  :func:`resolved_rate_path`.)
 
 Both return a :class:`~dhkin.trajectory.JointPathResult` that reports, per sample, where the path
 leaves the workspace or the joint limits (``reached`` False), crosses a singularity (``singular``:
@@ -15,16 +22,19 @@ Joint velocities are the task part ``J⁺ v_d`` plus, for redundant arms, the nu
 the finite-difference velocity of the solved ``q``; accelerations likewise with
 ``J⁺ (a_d - J̇ q̇)``. The pseudo-inverse is damped only near singularities (the damping rises as
 the smallest singular value falls below ``singular_tol``), so it is exact elsewhere.
-Joint limits are respected and never wrapped; continuous joints are unwrapped along the path.
+Joint limits are respected; continuous joints are unwrapped along the path. Target poses must be
+rigid transforms (an :class:`~dhkin.errors.InputValueError` otherwise).
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from typing import TYPE_CHECKING, Any, Literal
 
 import torch
 
+from .._checks import check_finite, check_last_dims, check_rigid
 from ..errors import InputShapeError, InputValueError
 from ..rotation import geodesic_angle, matrix_to_rotvec
 from ._types import CartesianTrajectory, JointPathResult, Trajectory
@@ -32,7 +42,7 @@ from ._types import CartesianTrajectory, JointPathResult, Trajectory
 if TYPE_CHECKING:
     from ..dh import DHRobot
 
-__all__ = ["ik_path", "resolved_rate"]
+__all__ = ["ik_path", "resolved_rate", "resolved_rate_path"]
 
 Tensor = torch.Tensor
 
@@ -78,14 +88,59 @@ def _fd(x: Tensor, t: Tensor) -> Tensor:
     return torch.gradient(x, spacing=(t,), dim=-2)[0]
 
 
-def _unwrap(q: Tensor, continuous: Tensor) -> Tensor:
-    """Remove 2π jumps between consecutive samples of continuous revolute joints."""
-    if not bool(continuous.any()):
+def _nearest_turns(
+    q: Tensor, lo: Tensor, hi: Tensor, revolute: Tensor, start: Tensor | None
+) -> Tensor:
+    """Keep each revolute joint on the 2π-equivalent nearest the previous sample.
+
+    Of the values equal to a sample modulo 2π inside the limits, the one nearest the previous
+    sample is taken (at the first sample: nearest ``start`` if given). Continuous joints
+    (infinite limits) are thereby unwrapped; a joint whose range is wider than 2π stays on
+    its turn as long as the limits allow. A sample with no equivalent inside the limits (an
+    unreached best effort) is kept as it is.
+
+    Args:
+        q: Joint samples, (..., T, n).
+        lo: Lower limits, (n,).
+        hi: Upper limits, (n,).
+        revolute: (n,) bool.
+        start: Configuration to continue from, (..., n), or None.
+
+    Returns:
+        (..., T, n) samples, equal to ``q`` modulo 2π on revolute joints.
+    """
+    if not bool(revolute.any()) or q.shape[-2] == 0:
         return q
-    d = q[..., 1:, :] - q[..., :-1, :]
-    dw = torch.remainder(d + math.pi, 2.0 * math.pi) - math.pi
-    un = torch.cat((q[..., :1, :], q[..., :1, :] + torch.cumsum(dw, dim=-2)), dim=-2)
-    return torch.where(continuous, un, q)
+    two_pi = 2.0 * math.pi
+    slack = 1e-9
+    # turns m with lo <= q + 2π m <= hi (a small slack keeps values sitting on a limit)
+    m_lo = torch.ceil((lo - q) / two_pi - slack)
+    m_hi = torch.floor((hi - q) / two_pi + slack)
+    none = m_lo > m_hi
+    m_lo = torch.where(none, torch.zeros_like(m_lo), m_lo)
+    m_hi = torch.where(none, torch.zeros_like(m_hi), m_hi)
+    out: list[Tensor] = []
+    prev = start
+    for k in range(q.shape[-2]):
+        x = q[..., k, :]
+        if prev is None:
+            m = torch.zeros_like(x)
+        else:
+            m = torch.round((prev - x) / two_pi)
+            m = torch.minimum(torch.maximum(m, m_lo[..., k, :]), m_hi[..., k, :])
+        y = torch.where(revolute, x + two_pi * m, x)
+        out.append(y)
+        prev = y
+    return torch.stack(out, dim=-2)
+
+
+def _branch_continuity(robot: DHRobot, q: Tensor, start: Tensor | None) -> Tensor:
+    """:func:`_nearest_turns` with the robot's limits (dtype and device of ``q``)."""
+    lim = robot.qlim.to(dtype=q.dtype, device=q.device)
+    rev = torch.tensor(robot.revolute, dtype=torch.bool, device=q.device)
+    if start is not None:
+        start = start.to(q.dtype).expand(*q.shape[:-2], q.shape[-1])
+    return _nearest_turns(q, lim[:, 0], lim[:, 1], rev, start)
 
 
 def _rates(
@@ -168,6 +223,9 @@ def _check_target(target: object) -> CartesianTrajectory:
             "target: expected a dhkin.trajectory.CartesianTrajectory (time a path with "
             f"cartesian_trajectory), got {type(target).__name__}"
         )
+    check_last_dims(target.pose, "target.pose", (4, 4), "homogeneous transforms")
+    check_finite(target.pose, "target.pose")
+    check_rigid(target.pose, "target.pose", error=InputValueError)
     return target
 
 
@@ -214,13 +272,17 @@ def ik_path(
         jump_tol: Largest unexplained joint step (rad or m) between samples before it is
             reported as a ``jump``.
         **solve_kwargs: Passed to :func:`dhkin.ik.solve` (``pos_tol``, ``rot_tol``,
-            ``max_iters``, ``generator``, ...) or :func:`dhkin.ik.analytic` (``tol``).
+            ``max_iters``, ``generator``, ...) or :func:`dhkin.ik.analytic` (its tolerances).
 
     Returns:
         A :class:`~dhkin.trajectory.JointPathResult`: the joint trajectory (..., T, n), and
         per sample ``reached`` (the solver's success, or the kept branch's validity),
         ``singular``, ``jump``, errors and ``branch`` (closed form). ``q`` at an unreached
         sample is the solver's best effort (numeric) or the nearest reached value (closed form).
+
+    Raises:
+        InputValueError: ``target`` is not a CartesianTrajectory, or a pose of it is not a rigid
+            transform (within 1e-6 per entry in float64, 1e-4 in float32).
     """
     tgt = _check_target(target)
     if method == "numeric":
@@ -247,30 +309,71 @@ def _ik_numeric(
     from ..ik._solve import solve
 
     poses = target.pose
-    prev = None if q0 is None else _check_q0(robot, q0, poses)
-    qs: list[Tensor] = []
-    ok: list[Tensor] = []
-    for k in range(poses.shape[-3]):
-        goal = poses[..., k, :, :]
+    start = None if q0 is None else _check_q0(robot, q0, poses)
+    goals = poses[..., :3, 3] if position_only else poses
+    tail = goals.shape[-1:] if position_only else goals.shape[-2:]
+    T = goals.shape[-len(tail) - 1]
+    if start is not None:  # q0 broadcasts against the targets' batch
+        batch = torch.broadcast_shapes(goals.shape[: -len(tail) - 1], start.shape[:-1])
+        goals = goals.expand(*batch, T, *tail)
+
+    def run(g: Tensor, q_init: Tensor | None, **extra: Any) -> tuple[Tensor, Tensor]:
+        kw = {**kwargs, **extra}
         if position_only:
-            res = solve(robot, position=goal[..., :3, 3], q0=prev, **kwargs)
+            res = solve(robot, position=g, q0=q_init, **kw)
         else:
-            res = solve(robot, goal, q0=prev, **kwargs)
-        qs.append(res.q)
-        ok.append(res.success)
-        prev = res.q if prev is None else torch.where(res.success.unsqueeze(-1), res.q, prev)
-    q = _unwrap(torch.stack(qs, dim=-2), _continuous(robot, poses))
-    reached = torch.stack(ok, dim=-1)
+            res = solve(robot, g, q0=q_init, **kw)
+        return res.q, res.success
+
+    # 1. one batched solve of every sample: which samples are reachable at all
+    q_all, reachable = run(goals, None)
+    batch = reachable.shape[:-1]
+    n = robot.n
+    B = math.prod(batch)
+    flat_goals = goals.reshape(B, T, *tail)
+    flat_q = q_all.reshape(B, T, n)
+    flat_ok = reachable.reshape(B, T)
+
+    # 2. track the reachable samples in order, each warm-started from the last reached one
+    prev = None if start is None else start.expand(*batch, n).reshape(B, n)
+    qs: list[Tensor] = []
+    seeds: list[Tensor | None] = []  # the configuration each sample continued from
+    for k in range(T):
+        q_k = flat_q[:, k].clone()
+        seeds.append(prev)
+        if prev is not None:
+            good = torch.nonzero(flat_ok[:, k]).flatten()
+            if good.numel():
+                q_r, s_r = run(flat_goals[good, k], prev[good])
+                # a warm start that lost its way falls back on the batched solution
+                q_k[good] = torch.where(s_r.unsqueeze(-1), q_r, flat_q[good, k])
+        qs.append(q_k)
+        prev = q_k if prev is None else torch.where(flat_ok[:, k].unsqueeze(-1), q_k, prev)
+    q_flat = torch.stack(qs, dim=1)  # (B, T, n)
+    ok_flat = flat_ok.clone()
+
+    # 3. the samples the batched solve did not reach: one more batched solve, a short local
+    # attempt from the last reached sample without restarts (the best effort near the path,
+    # and a second chance for a reachable sample that the first solve missed)
+    have = [k for k in range(T) if seeds[k] is not None]
+    if have and not bool(flat_ok[:, have].all()):
+        from_q = torch.stack([seeds[k] for k in have], dim=1)  # type: ignore[misc]
+        cols = torch.tensor(have, device=flat_ok.device)
+        bb, kk = torch.nonzero(~flat_ok[:, cols], as_tuple=True)
+        short = min(int(kwargs.get("max_iters", 100)), 12 if position_only else 8)
+        q_r, s_r = run(
+            flat_goals[bb, cols[kk]],
+            from_q[bb, kk],
+            seeds=1,
+            max_iters=short,
+            restart_after=short,
+        )
+        q_flat[bb, cols[kk]] = q_r
+        ok_flat[bb, cols[kk]] = s_r
+    q = q_flat.reshape(*batch, T, n)
+    reached = ok_flat.reshape(*batch, T)
+    q = _branch_continuity(robot, q, start)
     return _result(robot, q, reached, target, position_only, singular_tol, damping, jump_tol)
-
-
-def _continuous(robot: DHRobot, like: Tensor) -> Tensor:
-    lim = robot.qlim
-    cont = [
-        bool(rev and math.isinf(lim[i, 0]) and math.isinf(lim[i, 1]))
-        for i, rev in enumerate(robot.revolute)
-    ]
-    return torch.tensor(cont, device=like.device)
 
 
 def _fill(q: Tensor, ok: Tensor) -> Tensor:
@@ -325,18 +428,21 @@ def _ik_analytic(
             b = torch.argmin(dist, dim=-1)
     T = qa.shape[-3]
     n = qa.shape[-1]
+    qa = qa.expand(*b.shape, T, k, n)  # q0 may broadcast the batch
+    valid = valid.expand(*b.shape, T, k)
     bi = b[..., None, None, None].expand(*b.shape, T, 1, n)
     q = torch.take_along_dim(qa, bi, dim=-2).squeeze(-2)  # (..., T, n)
     reached = torch.take_along_dim(valid, b[..., None, None].expand(*b.shape, T, 1), dim=-1)
     reached = reached.squeeze(-1)
-    q = _unwrap(_fill(q, reached), _continuous(robot, poses))
+    start = None if q0 is None else _check_q0(robot, q0, qa)
+    q = _branch_continuity(robot, _fill(q, reached), start)
     return _result(robot, q, reached, target, position_only, singular_tol, damping, jump_tol, b)
 
 
 # ------------------------------------------------------------------------------ resolved rate
 
 
-def resolved_rate(
+def resolved_rate_path(
     robot: DHRobot,
     target: CartesianTrajectory,
     q0: Tensor,
@@ -349,7 +455,10 @@ def resolved_rate(
     rot_tol: float = 1e-2,
     jump_tol: float = 0.1,
 ) -> JointPathResult:
-    """Track a Cartesian trajectory by resolved-rate control: ``q̇ = J⁺ (v_d + K e)``.
+    """Convert a Cartesian trajectory to joint space by resolved-rate tracking.
+
+    The tracking law is ``q̇ = J⁺ (v_d + K e)``: the rate step of :func:`dhkin.resolved_rate`
+    with a pose-error feedback, integrated along the trajectory.
 
     From ``q0``, each step integrates (explicit Euler over the trajectory's own time steps) the
     joint rate that realises the desired twist ``v_d`` plus a correction ``K e`` of the pose
@@ -433,3 +542,21 @@ def resolved_rate(
         qd=QD,
         qdd=_fd(QD, t),
     )
+
+
+def resolved_rate(
+    robot: DHRobot, target: CartesianTrajectory, q0: Tensor, **kwargs: Any
+) -> JointPathResult:
+    """Deprecated name of :func:`resolved_rate_path` (removed in the next release).
+
+    Emits a :class:`DeprecationWarning` and returns ``resolved_rate_path(robot, target, q0,
+    **kwargs)``. (:func:`dhkin.resolved_rate`, one damped-least-squares rate step, keeps its
+    name.)
+    """
+    warnings.warn(
+        "dhkin.trajectory.resolved_rate is deprecated and will be removed in the next release; "
+        "use dhkin.trajectory.resolved_rate_path",
+        DeprecationWarning,
+        stacklevel=2,
+    )
+    return resolved_rate_path(robot, target, q0, **kwargs)
