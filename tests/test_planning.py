@@ -428,15 +428,15 @@ def test_qdlim_fills_joints_without_table_limits() -> None:
     assert duration(qdlim=torch.tensor([9.0, 0.4])) == pytest.approx(
         quintic([1.5, 0.4], [3.0, 2.0])
     )
-    with pytest.warns(DeprecationWarning, match="default_qdlim is deprecated, use qdlim"):
+    with pytest.warns(DeprecationWarning, match=r"default_qdlim= is deprecated.*use qdlim="):
         old = duration(default_qdlim=0.5)
     assert old == duration(qdlim=0.5)
-    with pytest.warns(DeprecationWarning, match="default_qddlim is deprecated, use qddlim"):
+    with pytest.warns(DeprecationWarning, match=r"default_qddlim= is deprecated.*use qddlim="):
         old = duration(default_qddlim=0.1)
     assert old == duration(qddlim=0.1)
-    with pytest.raises(InputValueError, match="pass only qdlim .default_qdlim):
+    with pytest.raises(InputValueError, match=r"give only qdlim= \(default_qdlim= is"):
         duration(qdlim=0.5, default_qdlim=0.5)
-    with pytest.raises(InputValueError, match="pass only qddlim .default_qddlim):
+    with pytest.raises(InputValueError, match=r"give only qddlim= \(default_qddlim= is"):
         duration(qddlim=0.5, default_qddlim=0.5)
     with pytest.raises(InputValueError, match="qdlim"):
         duration(qdlim=0.0)

@@ -17,9 +17,11 @@ T = TypeVar("T")
 
 
 def warn_renamed(where: str, old: str, new: str, *, stacklevel: int = 3) -> None:
-    """Warn that ``old`` (a keyword of ``where``, or a function) is deprecated for ``new``."""
+    """Warn that ``old`` (a keyword of ``where`` as ``"name="``, or a function) became ``new``."""
     warnings.warn(
-        f"{where}: {old} is deprecated, use {new}", DeprecationWarning, stacklevel=stacklevel
+        f"{where}: {old} is deprecated and will be removed in the next release; use {new}",
+        DeprecationWarning,
+        stacklevel=stacklevel,
     )
 
 
@@ -40,7 +42,7 @@ def renamed_keyword(where: str, new_name: str, new: T, old_name: str, old: T | N
         return new
     if new is not None:
         raise InputValueError(
-            f"{where}: pass only {new_name} ({old_name} is its deprecated alias), not both"
+            f"{where}: give only {new_name}= ({old_name}= is its deprecated name), not both"
         )
-    warn_renamed(where, old_name, new_name, stacklevel=4)
+    warn_renamed(where, f"{old_name}=", f"{new_name}=", stacklevel=4)
     return old

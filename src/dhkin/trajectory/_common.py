@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import warnings
 
 import torch
 
@@ -17,44 +16,12 @@ __all__ = [
     "check_duration",
     "fixed_time",
     "grid_from_duration",
-    "renamed",
     "safe_div",
     "time_samples",
 ]
 
 Tensor = torch.Tensor
 Limit = Tensor | float | None
-
-
-def renamed(new: Limit, old: Limit, *, names: tuple[str, str], where: str) -> Limit:
-    """The value of a renamed keyword: the new one, or the deprecated old one with a warning.
-
-    Args:
-        new: The value passed under the new name (None if not given).
-        old: The value passed under the deprecated name (None if not given).
-        names: ``(new name, old name)``.
-        where: The function, for the messages.
-
-    Returns:
-        ``new`` if given, else ``old``.
-
-    Raises:
-        InputValueError: Both were given.
-    """
-    if old is None:
-        return new
-    new_name, old_name = names
-    if new is not None:
-        raise InputValueError(
-            f"{old_name}, {new_name}: give only {new_name} ({old_name} is its deprecated name)"
-        )
-    warnings.warn(
-        f"{where}: {old_name}= is deprecated and will be removed in the next release; "
-        f"use {new_name}=",
-        DeprecationWarning,
-        stacklevel=3,
-    )
-    return old
 
 
 def as_like(x: object, name: str, *, like: Tensor, check: bool = True) -> Tensor:

@@ -20,9 +20,10 @@ from __future__ import annotations
 
 import torch
 
+from .._deprecation import renamed_keyword
 from ..errors import InputShapeError, InputValueError
 from . import _trapezoid as trap
-from ._common import as_limit, as_vec, fixed_time, grid_from_duration, renamed
+from ._common import as_limit, as_vec, fixed_time, grid_from_duration
 from ._types import Trajectory
 
 __all__ = ["lspb", "min_time_duration", "trapezoidal"]
@@ -73,8 +74,8 @@ def min_time_duration(
     Returns:
         Durations in s: (...) if ``sync`` else (..., n).
     """
-    qdlim = renamed(qdlim, vmax, names=("qdlim", "vmax"), where="min_time_duration")
-    qddlim = renamed(qddlim, amax, names=("qddlim", "amax"), where="min_time_duration")
+    qdlim = renamed_keyword("min_time_duration", "qdlim", qdlim, "vmax", vmax)
+    qddlim = renamed_keyword("min_time_duration", "qddlim", qddlim, "amax", amax)
     if qdlim is None or qddlim is None:
         raise InputValueError("qdlim, qddlim: both limits are required")
     a, b = _broadcast(q0, q1, True)
@@ -136,8 +137,8 @@ def lspb(
         >>> float(tr.duration), tr.qd.abs().amax().item() <= 1.0
         (2.5, True)
     """
-    qdlim = renamed(qdlim, vmax, names=("qdlim", "vmax"), where="lspb")
-    qddlim = renamed(qddlim, amax, names=("qddlim", "amax"), where="lspb")
+    qdlim = renamed_keyword("lspb", "qdlim", qdlim, "vmax", vmax)
+    qddlim = renamed_keyword("lspb", "qddlim", qddlim, "amax", amax)
     a, b = _broadcast(q0, q1, check)
     delta = b - a
     dist, sign = delta.abs(), torch.sign(delta)

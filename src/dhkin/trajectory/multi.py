@@ -23,8 +23,9 @@ import math
 
 import torch
 
+from .._deprecation import renamed_keyword
 from ..errors import InputShapeError, InputValueError
-from ._common import as_limit, as_vec, grid_from_duration, renamed, safe_div
+from ._common import as_limit, as_vec, grid_from_duration, safe_div
 from ._types import Trajectory
 
 __all__ = ["mstraj"]
@@ -99,8 +100,8 @@ def mstraj(
         >>> tr.via_times
         tensor([0.0000, 1.1000, 2.2000])
     """
-    qdlim = renamed(qdlim, qdmax, names=("qdlim", "qdmax"), where="mstraj")
-    qddlim = renamed(qddlim, qddmax, names=("qddlim", "qddmax"), where="mstraj")
+    qdlim = renamed_keyword("mstraj", "qdlim", qdlim, "qdmax", qdmax)
+    qddlim = renamed_keyword("mstraj", "qddlim", qddlim, "qddmax", qddmax)
     P = as_vec(via, "via", check=check)
     if P.dim() < 2 or P.shape[-2] < 2:
         raise InputShapeError(

@@ -21,10 +21,11 @@ from typing import Literal
 
 import torch
 
+from .._deprecation import renamed_keyword
 from ..errors import InputShapeError, InputValueError
 from . import _spline
 from . import _trapezoid as trap
-from ._common import as_limit, as_vec, fixed_time, grid_from_duration, renamed, safe_div
+from ._common import as_limit, as_vec, fixed_time, grid_from_duration, safe_div
 from ._types import TimeScaling, Trajectory
 from .lspb import _broadcast, time_optimal
 
@@ -162,8 +163,8 @@ def min_time(
     Returns:
         A :class:`~dhkin.trajectory.Trajectory` with ``duration`` (...) the minimum time.
     """
-    qdlim = renamed(qdlim, vmax, names=("qdlim", "vmax"), where="min_time")
-    qddlim = renamed(qddlim, amax, names=("qddlim", "amax"), where="min_time")
+    qdlim = renamed_keyword("min_time", "qdlim", qdlim, "vmax", vmax)
+    qddlim = renamed_keyword("min_time", "qddlim", qddlim, "amax", amax)
     if qdlim is None or qddlim is None:
         raise InputValueError("qdlim, qddlim: both limits are required")
     a, b = _broadcast(q0, q1, check)
@@ -214,8 +215,8 @@ def min_time_path(
         A :class:`~dhkin.trajectory.Trajectory` with ``q``, ``qd``, ``qdd`` (..., T, n) and
         ``duration`` (...); ``q`` passes through the samples.
     """
-    qdlim = renamed(qdlim, vmax, names=("qdlim", "vmax"), where="min_time_path")
-    qddlim = renamed(qddlim, amax, names=("qddlim", "amax"), where="min_time_path")
+    qdlim = renamed_keyword("min_time_path", "qdlim", qdlim, "vmax", vmax)
+    qddlim = renamed_keyword("min_time_path", "qddlim", qddlim, "amax", amax)
     if qdlim is None or qddlim is None:
         raise InputValueError("qdlim, qddlim: both limits are required")
     Q = as_vec(path, "path", check=check)

@@ -29,12 +29,12 @@ rigid transforms (an :class:`~dhkin.errors.InputValueError` otherwise).
 from __future__ import annotations
 
 import math
-import warnings
 from typing import TYPE_CHECKING, Any, Literal
 
 import torch
 
 from .._checks import check_finite, check_last_dims, check_rigid
+from .._deprecation import warn_renamed
 from ..errors import InputShapeError, InputValueError
 from ..rotation import geodesic_angle, matrix_to_rotvec
 from ._types import CartesianTrajectory, JointPathResult, Trajectory
@@ -553,10 +553,5 @@ def resolved_rate(
     **kwargs)``. (:func:`dhkin.resolved_rate`, one damped-least-squares rate step, keeps its
     name.)
     """
-    warnings.warn(
-        "dhkin.trajectory.resolved_rate is deprecated and will be removed in the next release; "
-        "use dhkin.trajectory.resolved_rate_path",
-        DeprecationWarning,
-        stacklevel=2,
-    )
+    warn_renamed("dhkin.trajectory", "resolved_rate", "resolved_rate_path")
     return resolved_rate_path(robot, target, q0, **kwargs)
