@@ -42,7 +42,7 @@ from ._losses import (
     seed_distance_loss,
 )
 from ._result import IKResult
-from ._solve import _Box
+from ._solve import _Box, _threads
 
 if TYPE_CHECKING:
     from ..dh import DHRobot
@@ -97,6 +97,7 @@ def gradient(
     stop_when_solved: bool | None = None,
     generator: torch.Generator | None = None,
     dtype: torch.dtype | None = None,
+    threads: int | None = 1,
     check: bool = True,
 ) -> IKResult:
     """IK by minimising a differentiable loss of FK, every problem of the batch on its own.
@@ -154,6 +155,9 @@ def gradient(
         generator: Source of the seed table (``"lm"``) or the first seeds; the result is
             reproducible with it.
         dtype: Floating dtype when neither the goal nor ``q0`` is a tensor (default float64).
+        threads: Intra-op threads of torch during the solve (restored afterwards); None keeps
+            the current setting. The default 1 is fastest for the small kernels of a batch of
+            IK problems (as in :func:`dhkin.ik.solve`).
         check: Check the goal (finite, and a rigid transform: a rotation block orthonormal
             with det +1 and the last row [0, 0, 0, 1], to :func:`dhkin._checks.rigid_tolerance`
             per entry: 1e-6 in float64, 1e-4 in float32).
@@ -216,6 +220,61 @@ def gradient(
         fdtype = goal_t.dtype if goal_t is not None else (dtype or torch.float64)
         q_in = None
     device = goal_t.device if goal_t is not None else torch.device("cpu")
+    with _threads(threads):
+        return _run(
+            robot,
+            goal_t,
+            full,
+            batch,
+            q_in,
+            fdtype,
+            device,
+            terms,
+            steps,
+            optimizer,
+            lr,
+            lr_decay,
+            weights,
+            limit_weight,
+            limit_margin,
+            seed_weight,
+            pos_tol,
+            rot_tol,
+            restart_after,
+            damping,
+            min_damping,
+            stop_when_solved,
+            generator,
+        )
+
+
+def _run(
+    robot: DHRobot,
+    goal_t: torch.Tensor | None,
+    full: bool,
+    batch: torch.Size,
+    q_in: torch.Tensor | None,
+    fdtype: torch.dtype,
+    device: torch.device,
+    terms: list[LossTerm],
+    steps: int,
+    optimizer: str,
+    lr: float | None,
+    lr_decay: float,
+    weights: torch.Tensor | None,
+    limit_weight: float,
+    limit_margin: float,
+    seed_weight: float,
+    pos_tol: float,
+    rot_tol: float,
+    restart_after: int | None,
+    damping: float,
+    min_damping: float | None,
+    stop_when_solved: bool | None,
+    generator: torch.Generator | None,
+) -> IKResult:
+    """The body of :func:`gradient` after the input checks."""
+    n = robot.n
     M = math.prod(batch)
     box = _Box.of(robot, fdtype, device)
 
@@ -347,5 +406,3 @@ def _errors_ok(
     if full:
         ok = ok & (rot_err <= rot_tol)
     return ok
-
-

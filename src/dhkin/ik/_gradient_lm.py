@@ -7,15 +7,17 @@ Jacobian by autograd, one backward pass per row), and ``L_k`` are the scalar ter
 term with ``L > 0`` enters the Gauss-Newton model as the row ``√L`` (Jacobian ``∇L / 2√L``,
 exact for ``L = ρ²``); one with ``L ≤ 0`` adds its gradient only. The step
 
-``(Jᵀ J + λ I) dq = −(Jᵀ r + ½ Σ ∇L_k)``,  ``λ = μ (F⁺ / 2 + λ₀)``
+``(Jᵀ J + λ I) dq = −(Jᵀ r + ½ Σ ∇L_k)``,  ``λ = μ (F⁺ / 2 + λ₀ / damping)``
 
-(``F⁺`` with the negative terms left out) is projected into the joint box and accepted only
-where it lowers ``F``: then ``μ`` halves (down to ``damping``), otherwise it grows tenfold and
-the problem stays where it is. With the pose rows alone this is the step of
-:func:`dhkin.ik.solve` with a descent safeguard.
+(``F⁺`` with the negative terms left out; ``λ₀`` scaled by ``μ / damping``) is projected into
+the joint box and accepted where it lowers ``F`` below the highest value of the last three
+iterations (a non-monotone safeguard): then ``μ`` halves (down to ``damping``), otherwise it
+grows tenfold and the problem stays where it is. With the pose rows alone and ``μ = damping``
+this is the step of :func:`dhkin.ik.solve`.
 
 Seeds: ``q0`` (if given), then the entries of one table of random configurations (drawn from
-``generator`` first, so the same for any batch) nearest in pose to the target. An attempt that
+``generator`` first, so the same for any batch) nearest in pose to the target, as many as the
+attempts that fit into ``steps``. An attempt that
 stalls (``F`` above 95% of its value three iterations earlier, or ``restart_after`` iterations)
 is restarted from the target's next seed. Problems share nothing but the iteration counter,
 so each one's result does not depend on the others in the batch.
@@ -47,7 +49,9 @@ _STALL_BACK = 3  # the no-progress test compares F with its value this many iter
 _STALL_RATIO = 0.95  # no progress: F above this fraction of F _STALL_BACK iterations before
 _MU_UP = 10.0  # damping factor after a rejected step
 _MU_DOWN = 0.5  # and after an accepted one
-_MU_MAX = 1e8  # past this the attempt counts as stalled
+_MU_MAX = 1e8
+_HASH_A = 40503  # odd strides of the table order past the nearest seeds
+_HASH_B = 2654435761  # past this the attempt counts as stalled
 
 
 class SeedTable:
@@ -237,7 +241,8 @@ def lm(P: LMProblem, steps: int) -> tuple[torch.Tensor, torch.Tensor]:
     n = P.robot.n
     box = P.box
     dt, dev = box.lo.dtype, box.lo.device
-    n_nn = max(1, min(P.table.q.shape[0], steps // _STALL_AFTER + 2))
+    K = P.table.q.shape[0]
+    n_nn = max(1, min(K, steps // _STALL_AFTER + 2))  # more than the attempts that fit
     if P.goal is not None:
         nn = P.table.nearest(P.goal, n_nn)  # (M, n_nn)
     else:
@@ -246,9 +251,15 @@ def lm(P: LMProblem, steps: int) -> tuple[torch.Tensor, torch.Tensor]:
     extra = bool(P.terms)
 
     def seeds(t: torch.Tensor, j: torch.Tensor) -> torch.Tensor:
-        """Seed j (N,) of problems t (N,): rows (N, n)."""
-        jj = j - 1 if has_q0 else j
-        q = P.table.q[nn[t, jj.clamp(0) % n_nn]]
+        """Seed j (N,) of problems t (N,): rows (N, n).
+
+        Past the ``n_nn`` nearest entries, the table in an order of the target's own (its
+        nearest entry times an odd stride): random-like, and the same in any batch.
+        """
+        jj = (j - 1 if has_q0 else j).clamp(0)
+        near = nn[t, jj.clamp(max=n_nn - 1)]
+        far = (nn[t, 0] * _HASH_A + (jj - n_nn + 1) * _HASH_B) % K
+        q = P.table.q[torch.where(jj < n_nn, near, far)]
         if P.q0 is not None:
             q = torch.where((j == 0)[:, None], P.q0[t], q)
         return q
@@ -298,7 +309,7 @@ def lm(P: LMProblem, steps: int) -> tuple[torch.Tensor, torch.Tensor]:
 
         # ---- best so far (any evaluated point), finished problems
         ok = ev.ok
-        better = (ok & ~best_ok[act]) | ((ok == best_ok[act]) & (ev.F < best_F[act]))
+        better = (ok & ~best_ok[act]) | ((ok == best_ok[act]) & (best_F[act] > ev.F))
         tb = act[better]
         best_q[tb] = qa[better]
         best_F[tb] = ev.F[better]
@@ -308,7 +319,12 @@ def lm(P: LMProblem, steps: int) -> tuple[torch.Tensor, torch.Tensor]:
 
         # ---- accept or reject the trial points
         fresh = age[act] == 0
-        accept = fresh | (ev.F < F_cur[act])
+        h = hist[act]
+        h = torch.where(fresh[:, None], math.inf, h)
+        # non-monotone: below the highest F of the last iterations (a descent safeguard that
+        # still lets an attempt leave a shallow dip, as an unguarded step does)
+        ref = torch.where(torch.isfinite(h), h, F_cur[act, None]).amax(dim=-1)
+        accept = fresh | (ref > ev.F)
         ta = act[accept]
         q_cur[ta] = qa[accept]
         F_cur[ta] = ev.F[accept]
@@ -318,13 +334,9 @@ def lm(P: LMProblem, steps: int) -> tuple[torch.Tensor, torch.Tensor]:
         g_cur[ta] = ev.g[accept]
         mu_a = mu[act]
         mu_a = torch.where(fresh, P.damping, mu_a)
-        mu_a = torch.where(
-            accept & ~fresh, (mu_a * _MU_DOWN).clamp_min(P.damping), mu_a * _MU_UP
-        )
+        mu_a = torch.where(accept & ~fresh, (mu_a * _MU_DOWN).clamp_min(P.damping), mu_a * _MU_UP)
         mu_a = torch.where(fresh, P.damping, mu_a)
         mu[act] = mu_a
-        h = hist[act]
-        h = torch.where(fresh[:, None], math.inf, h)
         F_now = F_cur[act]
         stalled = (age[act] >= _STALL_AFTER) & (F_now > _STALL_RATIO * h[:, 0])
         stalled |= (age[act] + 1 >= P.restart_after) | (mu_a > _MU_MAX)
@@ -346,7 +358,7 @@ def lm(P: LMProblem, steps: int) -> tuple[torch.Tensor, torch.Tensor]:
             age[rs] = 0
         st = act[live & ~stalled]
         if st.numel():
-            lam = mu[st] * (0.5 * Fp_cur[st] + P.min_damping)
+            lam = mu[st] * (0.5 * Fp_cur[st] + P.min_damping / P.damping)
             ev_s = _Eval(F_cur[st], Fp_cur[st], r_cur[st], J_cur[st], g_cur[st], ok[:0], ok[:0])
             dq = _step(ev_s, lam)
             q_try[st] = box.project((q_cur[st] + dq).t()).t()
