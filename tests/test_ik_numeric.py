@@ -347,3 +347,28 @@ def test_bad_inputs_raise_named_errors() -> None:
     with pytest.raises(InputValueError, match="T_goal"):
         solve(r, T * float("nan"))
     assert issubclass(InputValueError, ValueError)
+
+
+@pytest.mark.parametrize("dtype", [torch.float32, F64])
+def test_goals_that_are_not_rigid_transforms_are_rejected(dtype: torch.dtype) -> None:
+    """Issue 10: a scaled rotation (geodesic angle 0 to I) or a bad last row is no goal."""
+    r = puma()
+    T = r.fk(sample(r, 3, 5, dtype=dtype))
+    scaled = T.clone()
+    scaled[1, :3, :3] *= 1.5
+    with pytest.raises(InputValueError, match=r"T_goal: expected a rotation"):
+        solve(r, scaled)
+    row = T.clone()
+    row[2, 3, 0] = 0.1
+    with pytest.raises(InputValueError, match=r"T_goal: expected .*last row \[0, 0, 0, 1\]"):
+        solve(r, row)
+    mirrored = T.clone()
+    mirrored[0, :3, 2] *= -1.0  # orthonormal, det -1
+    with pytest.raises(InputValueError, match="T_goal"):
+        solve(r, mirrored)
+    # within the documented tolerance (1e-6 in float64, 1e-4 in float32) is accepted
+    tol = 1e-6 if dtype == F64 else 1e-4
+    near = T.clone()
+    near[0, 0, 0] += 0.3 * tol
+    assert solve(r, near, generator=gen()).q.shape == (3, 6)
+    solve(r, scaled, check=False)  # check=False skips the validation (hot loops)

@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING, Literal
 
 import torch
 
-from .._checks import as_float_tensor, check_last_dims
+from .._checks import as_float_tensor, check_last_dims, check_rigid
 from ..errors import InputShapeError, InputValueError
 from ..jacobian import jacobian_pose_batch_last
 from ._errors import reported_errors
@@ -239,14 +239,19 @@ def _near_pi(dtype: torch.dtype) -> float:
 
 # ----------------------------------------------------------------------------- inputs / seeds
 def _check_goal(
-    T_goal: object, position: object
+    T_goal: object, position: object, check: bool = True
 ) -> tuple[torch.Tensor, torch.Tensor | None, torch.Size, torch.Tensor]:
-    """Goal positions (..., 3), rotations (..., 3, 3) or None, batch shape, a dtype witness."""
+    """Goal positions (..., 3), rotations (..., 3, 3) or None, batch shape, a dtype witness.
+
+    With ``check``, a pose goal must be a rigid transform (:func:`dhkin._checks.check_rigid`).
+    """
     if (T_goal is None) == (position is None):
         raise InputValueError("T_goal, position: expected exactly one of them")
     if T_goal is not None:
         T = as_float_tensor(T_goal, "T_goal")
         check_last_dims(T, "T_goal", (4, 4), "homogeneous transform")
+        if check:
+            check_rigid(T, "T_goal")
         return T[..., :3, 3], T[..., :3, :3], T.shape[:-2], T
     p = as_float_tensor(position, "position")
     check_last_dims(p, "position", (3,), "positions")
@@ -335,7 +340,8 @@ def solve(
 
     Args:
         robot: Any :class:`~dhkin.DHRobot` whose D-H parameters are not batched.
-        T_goal: Goal tool poses, (..., 4, 4) in the world frame of ``robot.fk``.
+        T_goal: Goal tool poses, (..., 4, 4) in the world frame of ``robot.fk``: rigid
+            transforms (checked with ``check``).
         position: Instead of ``T_goal``, goal tool positions, (..., 3) m (orientation free).
         q0: Warm start, (..., n), broadcast against the targets: the first seed of each
             target (projected into the limits).
@@ -359,7 +365,9 @@ def solve(
             the current setting. The default 1 is fastest for the small kernels of a block:
             with more, every kernel above torch's grain size waits on a thread team, which
             costs far more than it saves when the cores are shared.
-        check: Check the inputs for NaN and Inf.
+        check: Check the inputs for NaN and Inf, and that ``T_goal`` is a rigid transform:
+            a rotation block orthonormal with det +1 and the last row [0, 0, 0, 1], each entry
+            to :func:`dhkin._checks.rigid_tolerance` (1e-6 in float64, 1e-4 in float32).
 
     Returns:
         :class:`~dhkin.ik.IKResult`: ``q`` (..., n) inside the limits; ``success`` (...):
@@ -371,8 +379,8 @@ def solve(
 
     Raises:
         InputShapeError: Bad shapes of the goals, ``q0`` or ``weights``.
-        InputValueError: Both or neither of ``T_goal`` and ``position``; bad options; a robot
-            with batched parameters.
+        InputValueError: Both or neither of ``T_goal`` and ``position``; a goal that is not a
+            rigid transform; bad options; a robot with batched parameters.
 
     Example:
         >>> import dhkin, torch
@@ -381,7 +389,7 @@ def solve(
         >>> bool(res.success), res.pos_err.item() < 1e-4
         (True, True)
     """
-    p_goal, R_goal, batch, like = _check_goal(T_goal, position)
+    p_goal, R_goal, batch, like = _check_goal(T_goal, position, check)
     full = R_goal is not None
     if min(seeds, max_iters, block) < 1:
         raise InputValueError(
