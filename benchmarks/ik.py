@@ -6,6 +6,8 @@ is checked the same way: FK (dhkin's) of the returned q within both tolerances *
 the joint limits.
 
 - ``dhkin.ik.solve``: batched damped least squares on all targets at once;
+- ``dhkin.ik.gradient`` with default arguments (per-problem Levenberg-Marquardt with seed-table
+  restarts, the pose error rows only), on the first ``--peer-targets`` targets;
 - ``dhkin.ik.analytic`` (if present): closed form, all eight branches, success when one is valid;
 - pytorch-kinematics ``PseudoInverseIK`` on the chain of ``robot.to_pk()`` (10 retries,
   50 iterations, batched);
@@ -34,6 +36,7 @@ import numpy as np
 import torch
 
 import dhkin
+from dhkin.ik._gradient import gradient
 from dhkin.ik._solve import solve
 
 warnings.filterwarnings("ignore")
@@ -67,6 +70,15 @@ def check(robot: dhkin.DHRobot, q: torch.Tensor, T_goal: torch.Tensor) -> torch.
 
 def run_dhkin(robot: dhkin.DHRobot, T: torch.Tensor, repeats: int) -> tuple[float, float]:
     sec, res = timed(lambda: solve(robot, T, generator=torch.Generator().manual_seed(1)), repeats)
+    ok = check(robot, res.q, T)  # type: ignore[attr-defined]
+    assert bool((ok == res.success).all()), "IKResult.success disagrees with the check"  # type: ignore[attr-defined]
+    return sec / T.shape[0], float(ok.double().mean())
+
+
+def run_gradient(robot: dhkin.DHRobot, T: torch.Tensor, repeats: int) -> tuple[float, float]:
+    sec, res = timed(
+        lambda: gradient(robot, T, generator=torch.Generator().manual_seed(1)), repeats
+    )
     ok = check(robot, res.q, T)  # type: ignore[attr-defined]
     assert bool((ok == res.success).all()), "IKResult.success disagrees with the check"  # type: ignore[attr-defined]
     return sec / T.shape[0], float(ok.double().mean())
@@ -201,6 +213,12 @@ def main() -> None:
     ana = run_analytic(robot, T, args.repeats)
     if ana is not None:
         rows.append(("dhkin.ik.analytic (8 branches)", args.targets, ana[1], ana[0]))
+    solve_p = run_dhkin(robot, Tp, args.repeats)
+    rows.append(
+        ("dhkin.ik.solve (same targets as below)", args.peer_targets, solve_p[1], solve_p[0])
+    )
+    grad = run_gradient(robot, Tp, max(1, args.repeats // 2))
+    rows.append(("dhkin.ik.gradient (LM, per problem)", args.peer_targets, grad[1], grad[0]))
     for name, res in [
         ("pytorch-kinematics PseudoInverseIK", run_pk(robot, Tp)),
         ("rtb ets().ik_LM (C++, slimit=100)", run_rtb_lm(robot, Tp)),
@@ -216,7 +234,8 @@ def main() -> None:
         ratio = sec / base_us
         print(f"{name:38s} {k:8d} {ok:9.2%} {sec * 1e6:10.1f} {ratio:11.2f}")
     print(
-        "(timings, wall clock: median of repeats for dhkin, median of 3 passes for rtb ik_LM, "
+        "(timings, wall clock: median of repeats for dhkin (half as many for ik.gradient), "
+        "median of 3 passes for rtb ik_LM, "
         "one pass for pytorch-kinematics and ikine_a)"
     )
 
