@@ -3,7 +3,7 @@
 ``pos_err`` is ``‖p − p_goal‖`` in metres and ``rot_err`` the geodesic angle of ``Rᵀ R_goal`` in
 radians, both measured with FK of the returned joints. (The solvers' own step errors live with
 them: the structure-of-arrays LM error in :mod:`dhkin.ik._solve`, the differentiable loss
-terms in :mod:`dhkin.ik._gradient`.)
+terms in :mod:`dhkin.ik._losses`.)
 """
 
 from __future__ import annotations

@@ -217,17 +217,22 @@ def _evaluate(P: LMProblem, q: torch.Tensor, idx: torch.Tensor | None) -> _Eval:
     return _Eval(F, Fpos, torch.cat(rows, dim=1), torch.cat(jacs, dim=1), g, ok, free)
 
 
-def _step(ev: _Eval, lam: torch.Tensor) -> torch.Tensor:
-    """The damped Gauss-Newton step (B, n) of :func:`_evaluate`'s model."""
-    J, r = ev.J, ev.r
-    n = J.shape[-1]
+def _step(J: torch.Tensor, r: torch.Tensor, g: torch.Tensor, lam: torch.Tensor) -> torch.Tensor:
+    """The damped Gauss-Newton step ``(Jᵀ J + λ I) dq = −(Jᵀ r + g)``, (B, n).
+
+    Args:
+        J: Residual Jacobians, (B, m, n).
+        r: Residual rows, (B, m).
+        g: Half gradients of the gradient-only terms, (B, n).
+        lam: Damping, (B,) > 0.
+    """
     A = J.transpose(-1, -2) @ J
     A.diagonal(dim1=-2, dim2=-1).add_(lam[:, None])
-    b = -((J.transpose(-1, -2) @ r[:, :, None]).squeeze(-1) + ev.g)
+    b = -((J.transpose(-1, -2) @ r[:, :, None]).squeeze(-1) + g)
     L, info = torch.linalg.cholesky_ex(A)
     dq = torch.cholesky_solve(b[:, :, None], L).squeeze(-1)
-    bad = (info != 0) | ~torch.isfinite(dq).all(dim=-1)
-    return torch.where(bad[:, None], b / lam[:, None].clamp_min(1e-30), dq) if n else dq
+    bad = (info != 0) | ~torch.isfinite(dq).all(dim=-1)  # then a gradient step
+    return torch.where(bad[:, None], b / lam[:, None], dq)
 
 
 def lm(P: LMProblem, steps: int) -> tuple[torch.Tensor, torch.Tensor]:
@@ -333,7 +338,6 @@ def lm(P: LMProblem, steps: int) -> tuple[torch.Tensor, torch.Tensor]:
         J_cur[ta] = ev.J[accept]
         g_cur[ta] = ev.g[accept]
         mu_a = mu[act]
-        mu_a = torch.where(fresh, P.damping, mu_a)
         mu_a = torch.where(accept & ~fresh, (mu_a * _MU_DOWN).clamp_min(P.damping), mu_a * _MU_UP)
         mu_a = torch.where(fresh, P.damping, mu_a)
         mu[act] = mu_a
@@ -359,7 +363,6 @@ def lm(P: LMProblem, steps: int) -> tuple[torch.Tensor, torch.Tensor]:
         st = act[live & ~stalled]
         if st.numel():
             lam = mu[st] * (0.5 * Fp_cur[st] + P.min_damping / P.damping)
-            ev_s = _Eval(F_cur[st], Fp_cur[st], r_cur[st], J_cur[st], g_cur[st], ok[:0], ok[:0])
-            dq = _step(ev_s, lam)
+            dq = _step(J_cur[st], r_cur[st], g_cur[st], lam)
             q_try[st] = box.project((q_cur[st] + dq).t()).t()
     return best_q, best_it
