@@ -5,6 +5,9 @@ cycling through 16 arm configurations. The peer is matplotlib at its fastest: on
 once, its artists updated with ``set_data`` each frame, drawn on the Agg canvas and copied out
 as an (H, W, 3) array. Pillow and Agg both draw on one core.
 
+The ratio is matplotlib's wall time over ours, paired per repeat (benchmarks/_timing.py). On a
+shared machine wall times fall with the load, so the table also gives fps by process CPU time.
+
 Run: ``PYTHONPATH=src:envs python benchmarks/render.py [--size 480] [--repeats 15]``
 """
 
@@ -12,7 +15,9 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import statistics
+import time
 
 import numpy as np
 import torch
@@ -156,6 +161,17 @@ def matplotlib_spatial(size, s, goal, i):  # type: ignore[no-untyped-def]
     return frame
 
 
+def cpu_seconds(fn, repeats: int, n: int = 50) -> float:  # type: ignore[no-untyped-def]
+    """Median CPU seconds per call (process time: less hurt by a shared, loaded machine)."""
+    samples = []
+    for _ in range(repeats):
+        t0 = time.process_time()
+        for _ in range(n):
+            fn()
+        samples.append((time.process_time() - t0) / n)
+    return statistics.median(samples)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--size", type=int, default=480)
@@ -163,12 +179,19 @@ def main() -> None:
     args = parser.parse_args()
     size = args.size
     print(f"frames {size}x{size} RGB uint8, one thread, median of {args.repeats} repeats")
-    print(f"{'scene':<22}{'ours fps':>10}{'matplotlib fps':>16}{'ratio':>8}")
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    head = ("scene", "ours fps", "ours fps (CPU)", "matplotlib fps", "mpl fps (CPU)", "ratio")
+    print(f"{head[0]:<22}" + "".join(f"{h:>16}" for h in head[1:]))
     for name, pair in contenders(size).items():
         t = interleaved(pair, repeats=args.repeats, min_time=0.1)  # type: ignore[arg-type]
         ours, peer = (statistics.median(t[k]) for k in ("ours", "peer"))
         ratio = paired_ratio(t["peer"], t["ours"])
-        print(f"{name:<22}{1 / ours:>10.0f}{1 / peer:>16.0f}{ratio:>7.1f}x")
+        cpu = [
+            cpu_seconds(pair[k], max(3, args.repeats // 3), n)
+            for k, n in (("ours", 50), ("peer", 5))
+        ]
+        row = (1 / ours, 1 / cpu[0], 1 / peer, 1 / cpu[1])
+        print(f"{name:<22}" + "".join(f"{v:>16.0f}" for v in row) + f"{ratio:>15.1f}x")
 
 
 if __name__ == "__main__":

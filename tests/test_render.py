@@ -25,8 +25,7 @@ from dhkin.errors import InputShapeError, InputValueError
 from dhkin_envs._render_planar import COLORS as PLANAR
 from dhkin_envs._render_spatial import COLORS as SPATIAL
 from dhkin_envs._render_view import BACKGROUND
-from dhkin_envs.record import record
-from dhkin_envs.render import PlanarScene, SpatialScene, render_frame
+from dhkin_envs.render import PlanarScene, SpatialScene, record, render_frame
 
 A1 = A2 = 0.5
 

@@ -24,7 +24,7 @@ COLORS: dict[str, RGB] = {
     "goal": (36, 168, 72),
     "trail": (120, 160, 230),
     "workpiece": (150, 152, 160),
-    "removed": (244, 226, 196),
+    "removed": (240, 214, 168),
     "material": (196, 112, 38),
     "gouge": (222, 30, 40),
 }

@@ -16,6 +16,9 @@ is drawn once per view and reused, so a frame costs well under a millisecond at 
 Image coordinates: ``u`` to the right and ``v`` downwards in pixels; a point at ``(u, v)`` lies
 in the pixel ``(floor(u), floor(v))``, that is ``image[floor(v), floor(u)]``.
 :meth:`PlanarScene.to_pixels` and :meth:`SpatialScene.to_pixels` give the projection used.
+
+:func:`record` (from the private ``_record`` module) runs a policy in an env and writes the frames
+to a GIF or an MP4.
 """
 
 from __future__ import annotations
@@ -27,11 +30,12 @@ import numpy as np
 
 from dhkin.errors import InputShapeError, InputValueError
 
+from ._record import record
 from ._render_planar import draw_planar
 from ._render_spatial import draw_spatial
 from ._render_view import planar_to_pixels, spatial_basis, spatial_to_pixels
 
-__all__ = ["PlanarScene", "SpatialScene", "render_frame"]
+__all__ = ["PlanarScene", "SpatialScene", "record", "render_frame"]
 
 _DEFAULT_SIZE = (480, 480)
 
