@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from PIL import Image, ImageSequence
 
@@ -87,8 +87,7 @@ def test_goal_lands_on_its_pixel(gx, gy, cx, extent, h, w) -> None:
     goal = np.array([gx, gy])
     center = (cx, 0.1)
     uv = planar_uv(goal, extent, (h, w), center)
-    if not (1 <= uv[0] < w - 1 and 1 <= uv[1] < h - 1):
-        return  # outside the view
+    assume(1 <= uv[0] < w - 1 and 1 <= uv[1] < h - 1)  # inside the view
     scene = PlanarScene(origins=arm(0.4, 0.4), goal=goal, extent=extent, size=(h, w), center=center)
     assert pixel(render_frame(scene), uv) == PLANAR["goal"]
     np.testing.assert_allclose(scene.to_pixels(goal), uv, atol=1e-9)
