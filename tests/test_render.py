@@ -24,7 +24,7 @@ import dhkin
 from dhkin.errors import InputShapeError, InputValueError
 from dhkin_envs._render_planar import COLORS as PLANAR
 from dhkin_envs._render_spatial import COLORS as SPATIAL
-from dhkin_envs._render_view import BACKGROUND
+from dhkin_envs._render_view import BACKGROUND, frame_array
 from dhkin_envs.render import PlanarScene, SpatialScene, record, render_frame
 
 A1 = A2 = 0.5
@@ -60,6 +60,15 @@ def test_frame_shape_dtype_and_fresh(size) -> None:
     spatial = SpatialScene(origins=np.array([[0, 0, 0], [0, 0, 0.3], [0.3, 0, 0.3]]), size=size)
     f = render_frame(spatial)
     assert f.shape == (*size, 3) and f.dtype == np.uint8 and f.flags.writeable
+
+
+@pytest.mark.parametrize("size", [(480, 480), (17, 5000), (3000, 23), (1, 1)])
+def test_frame_array_is_the_image(size) -> None:
+    rng = np.random.default_rng(sum(size))
+    pixels = rng.integers(0, 256, (*size, 3), dtype=np.uint8)
+    out = frame_array(Image.fromarray(pixels, "RGB"))
+    assert out.dtype == np.uint8 and out.flags.writeable and out.flags.c_contiguous
+    np.testing.assert_array_equal(out, pixels)
 
 
 def test_arm_and_goal_pixels() -> None:

@@ -56,8 +56,36 @@ def canvas(background: Image.Image) -> Image.Image:
 
 
 def frame_array(img: Image.Image) -> np.ndarray:
-    """A fresh, writable ``(H, W, 3)`` uint8 array of an RGB image."""
-    return np.array(img, dtype=np.uint8)
+    """A fresh, writable ``(H, W, 3)`` uint8 array of an RGB image.
+
+    Pillow's raw encoder fills the array block by block (what ``Image.tobytes`` does, without
+    its one big ``bytes`` object and the copy out of it). Besides saving a copy this keeps the
+    frame's cost steady: once a process has freed a large buffer (a matplotlib figure, a torch
+    tensor), glibc serves and trims megabyte-sized temporaries from the heap, and ``np.array(img)``
+    then page-faults its two temporaries in at every frame, about 4x slower. Falls back to
+    ``np.array(img)`` where the encoder is not available.
+    """
+    w, h = img.size
+    out = np.empty((h, w, 3), dtype=np.uint8)
+    flat = out.reshape(-1)
+    try:
+        img.load()
+        encoder = Image._getencoder("RGB", "raw", "RGB")
+    except (AttributeError, TypeError, OSError):  # pragma: no cover - other Pillow versions
+        return np.array(img, dtype=np.uint8)
+    try:
+        encoder.setimage(img.im, (0, 0, w, h))
+        pos, code = 0, 0
+        block = max(65536, 4 * w)
+        while not code:
+            _, code, data = encoder.encode(block)
+            flat[pos : pos + len(data)] = np.frombuffer(data, dtype=np.uint8)
+            pos += len(data)
+    finally:
+        encoder.cleanup()
+    if code < 0 or pos != flat.size:  # pragma: no cover - an encoder error
+        return np.array(img, dtype=np.uint8)
+    return out
 
 
 def polyline2(draw: ImageDraw.ImageDraw, uv: np.ndarray, fill: tuple[int, int, int]) -> None:
