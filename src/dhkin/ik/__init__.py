@@ -9,6 +9,7 @@ from ._analytic import closed_form_family as closed_form_family
 from ._gradient import LossTerm as LossTerm
 from ._gradient import gradient as gradient
 from ._gradient import losses as losses
+from ._losses import ResidualTerm as ResidualTerm
 from ._result import IKResult as IKResult
 from ._result import IKSolutions as IKSolutions
 from ._solve import solve as solve
@@ -17,6 +18,7 @@ __all__ = [
     "IKResult",
     "IKSolutions",
     "LossTerm",
+    "ResidualTerm",
     "analytic",
     "closed_form_family",
     "gradient",
