@@ -25,6 +25,7 @@ import numpy as np
 import torch
 
 import dhkin
+from _robots import random_q, rtb_robot
 from _timing import interleaved, ns, paired_ratio
 
 warnings.filterwarnings("ignore")
@@ -132,19 +133,12 @@ def main() -> None:
     repeats = 3 if args.quick else 7
 
     import pytorch_kinematics as pk
-    import roboticstoolbox as rtb
 
     robot = dhkin.load_robot("puma560")
     chain = robot.to_pk()
-    rtb_robot = rtb.DHRobot(
-        [
-            rtb.RevoluteDH(d=float(L.d), a=float(L.a), alpha=float(L.alpha), offset=0.0)
-            for L in robot.links
-        ]
-    )
+    rtb_peer = rtb_robot(robot)
     floor = numba_floor()
     table = [robot.d.numpy(), robot.a.numpy(), robot.alpha.numpy()]
-    lim = robot.qlim
     print(f"PUMA 560 ({robot.name}), torch {torch.__version__}, threads={torch.get_num_threads()},")
     print(f"pytorch-kinematics {pk.__version__ if hasattr(pk, '__version__') else ''}, device=cpu")
     hdr = (
@@ -165,9 +159,7 @@ def main() -> None:
     print("-" * len(hdr))
     for B in (1, 1_000, 100_000):
         for dtype in (torch.float32, torch.float64):
-            g = torch.Generator().manual_seed(B)
-            u = torch.rand(B, robot.n, generator=g, dtype=torch.float64)
-            q = (lim[:, 0] + u * (lim[:, 1] - lim[:, 0])).to(dtype)
+            q = random_q(robot, B, seed=B, dtype=dtype)
             qg = q.clone().requires_grad_()
             qn = q.numpy()
             out = np.empty((B, 4, 4), dtype=qn.dtype)
@@ -176,6 +168,7 @@ def main() -> None:
             floor(qn, *tab, out)
             assert np.abs(out - ref).max() < (1e-4 if dtype == torch.float32 else 1e-10)
             ch = chain.to(dtype=dtype)
+            g = torch.Generator().manual_seed(B + 1)
             W = torch.randn(B, 4, 4, generator=g, dtype=dtype)
             s = interleaved(
                 {
@@ -191,7 +184,7 @@ def main() -> None:
             k = min(B, 200)
             qk = q[:k].double().numpy()
             rtb = interleaved(
-                {"fk": partial(robot.fk, q), "rtb": partial(rtb_loop, rtb_robot, qk)}, 3
+                {"fk": partial(robot.fk, q), "rtb": partial(rtb_loop, rtb_peer, qk)}, 3
             )
             t_rtb = statistics.median(rtb["rtb"]) / k * B
             rtb_ratio = paired_ratio([x / k * B for x in rtb["rtb"]], rtb["fk"])
@@ -232,7 +225,7 @@ def main() -> None:
 
     # Parameters that carry grad or batch dimensions take the general path.
     B = 100_000
-    q = (lim[:, 0] + torch.rand(B, robot.n, dtype=torch.float64) * (lim[:, 1] - lim[:, 0])).float()
+    q = random_q(robot, B, seed=1, dtype=torch.float32)
     d_grad = robot.replace(d=robot.d.float().requires_grad_())
     d_batch = robot.replace(d=robot.d.float().expand(B, robot.n).clone())
     s = interleaved(

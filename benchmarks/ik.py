@@ -36,8 +36,8 @@ import numpy as np
 import torch
 
 import dhkin
-from dhkin.ik._gradient import gradient
-from dhkin.ik._solve import solve
+from _robots import random_q, rtb_robot
+from dhkin.ik import gradient, solve
 
 warnings.filterwarnings("ignore")
 
@@ -125,21 +125,9 @@ def run_pk(robot: dhkin.DHRobot, T: torch.Tensor) -> tuple[float, float] | None:
     return sec / T.shape[0], float(check(robot, q, T).double().mean())
 
 
-def rtb_table(robot: dhkin.DHRobot) -> object:
-    import roboticstoolbox as rtb
-
-    links = [
-        rtb.RevoluteDH(d=float(d), a=float(a), alpha=float(al), offset=float(o), qlim=lim.tolist())
-        for d, a, al, o, lim in zip(
-            robot.d, robot.a, robot.alpha, robot.offset, robot.qlim, strict=True
-        )
-    ]
-    return rtb.DHRobot(links, name="puma560")
-
-
 def run_rtb_lm(robot: dhkin.DHRobot, T: torch.Tensor) -> tuple[float, float] | None:
     try:
-        ets = rtb_table(robot).ets()  # type: ignore[attr-defined]
+        ets = rtb_robot(robot).ets()  # type: ignore[attr-defined]
     except ImportError:
         return None
     Tn = T.numpy()
@@ -193,11 +181,7 @@ def main() -> None:
         args.repeats, args.peer_targets = 2, 200
 
     robot = puma()
-    gen = torch.Generator().manual_seed(0)
-    lim = robot.qlim
-    q_true = lim[:, 0] + (lim[:, 1] - lim[:, 0]) * torch.rand(
-        args.targets, 6, generator=gen, dtype=torch.float64
-    )
+    q_true = random_q(robot, args.targets, seed=0)
     T = robot.fk(q_true)
     Tp = T[: args.peer_targets].contiguous()
 

@@ -25,6 +25,7 @@ import numpy as np
 import torch
 
 import dhkin
+from _robots import random_q, rtb_robot
 from _timing import interleaved, ns
 
 warnings.filterwarnings("ignore")
@@ -53,17 +54,10 @@ def main() -> None:
     stat = statistics.median if args.stat == "median" else min
 
     import pytorch_kinematics as pk
-    import roboticstoolbox as rtb
 
     robot = dhkin.load_robot("puma560")
     chain = robot.to_pk()
-    rtb_robot = rtb.DHRobot(
-        [
-            rtb.RevoluteDH(d=float(L.d), a=float(L.a), alpha=float(L.alpha), offset=0.0)
-            for L in robot.links
-        ]
-    )
-    lim = robot.qlim
+    rtb_peer = rtb_robot(robot)
     print(f"PUMA 560 ({robot.name}), torch {torch.__version__}, threads={torch.get_num_threads()},")
     print(f"pytorch-kinematics {getattr(pk, '__version__', '')}, device=cpu")
     hdr = (
@@ -75,16 +69,14 @@ def main() -> None:
     print("-" * len(hdr))
     for B in (1, 1_000, 100_000):
         for dtype in (torch.float32, torch.float64):
-            g = torch.Generator().manual_seed(B)
-            u = torch.rand(B, robot.n, generator=g, dtype=torch.float64)
-            q = (lim[:, 0] + u * (lim[:, 1] - lim[:, 0])).to(dtype)
+            q = random_q(robot, B, seed=B, dtype=dtype)
             ch = chain.to(dtype=dtype)
             J = robot.jacobian(q)
             tol = 1e-4 if dtype == torch.float32 else 1e-6  # pk parses URDF origins in float32
             assert float((ch.jacobian(q) - J).abs().max()) < tol
             k = min(B, 200)
             qk = q[:k].double().numpy()
-            ref = np.stack([rtb_robot.jacob0(v) for v in qk])
+            ref = np.stack([rtb_peer.jacob0(v) for v in qk])
             assert float(np.abs(ref - J[:k].double().numpy()).max()) < tol
             s = interleaved(
                 {
@@ -97,7 +89,7 @@ def main() -> None:
                 repeats,
             )
             t = {name: stat(v) for name, v in s.items()}
-            t_rtb = stat(interleaved({"rtb": partial(rtb_loop, rtb_robot, qk)}, 3)["rtb"]) / k * B
+            t_rtb = stat(interleaved({"rtb": partial(rtb_loop, rtb_peer, qk)}, 3)["rtb"]) / k * B
             print(
                 f"{B:>7} {str(dtype)[6:]:>7} | {ns(t['J'], B):>9.1f} {ns(t['Jt'], B):>9.1f} "
                 f"{t['J'] / t['fk']:>5.2f} {ns(t['bwd'], B):>9.1f} | "
