@@ -489,11 +489,11 @@ def test_deprecated_limit_keywords_warn_and_give_equal_results() -> None:
 
 def test_old_and_new_limit_keywords_together_are_an_error() -> None:
     q0, q1 = torch.zeros(2), torch.ones(2)
-    with pytest.raises(dhkin.DHKinError, match="vmax, qdlim"):
+    with pytest.raises(dhkin.DHKinError, match=r"give only qdlim= \(vmax= is its deprecated"):
         lspb(q0, q1, dt=0.01, qdlim=1.0, vmax=1.0, qddlim=1.0)
-    with pytest.raises(dhkin.DHKinError, match="amax, qddlim"):
+    with pytest.raises(dhkin.DHKinError, match=r"give only qddlim= \(amax= is its deprecated"):
         min_time(q0, q1, 1.0, 1.0, amax=1.0)
-    with pytest.raises(dhkin.DHKinError, match="qddmax, qddlim"):
+    with pytest.raises(dhkin.DHKinError, match=r"give only qddlim= \(qddmax= is its deprecated"):
         mstraj(torch.zeros(3, 2), 0.1, qdlim=1.0, qddlim=1.0, qddmax=1.0)
     with pytest.raises(dhkin.DHKinError, match="qdlim, qddlim"):
         min_time_path(torch.zeros(3, 2), qdlim=1.0)

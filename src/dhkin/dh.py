@@ -408,7 +408,7 @@ class DHRobot:
         Args:
             description: Optional free text stored under ``description``.
         """
-        from .robots import to_yaml
+        from .robots._writer import to_yaml
 
         return to_yaml(self, description=description)
 

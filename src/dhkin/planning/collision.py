@@ -217,31 +217,16 @@ def _limits(robot: DHRobot, qlim: object) -> list[list[float]]:
     return robot.qlim.tolist() if qlim is None else torch.as_tensor(qlim).tolist()
 
 
-def _link_lengths(robot: DHRobot, qlim: object = None) -> list[float]:
-    """Largest possible length of each link segment (m) over the joint range.
+def _link_lengths(robot: DHRobot, qlim: object = None, *, shortest: bool = False) -> list[float]:
+    """Largest (or, with ``shortest``, smallest) length of each link segment (m) over the range.
+
+    A revolute link has one length; a prismatic link is longest at the end of its limits
+    farthest from ``d + offset + q = 0``, and shortest where that is nearest zero.
 
     Args:
         robot: The robot (unbatched parameters).
         qlim: Optional (n, 2) limits replacing ``robot.qlim`` (for prismatic joints).
-    """
-    lim = _limits(robot, qlim)
-    out = []
-    for i, link in enumerate(robot.links):
-        a, d = _scalar(link.a, "a"), _scalar(link.d, "d")
-        if link.revolute:
-            dd = abs(d)
-        else:
-            off = _scalar(link.offset, "offset")
-            dd = max(abs(d + off + lim[i][0]), abs(d + off + lim[i][1]))
-        out.append(math.hypot(a, dd))
-    return out
-
-
-def _shortest_lengths(robot: DHRobot, qlim: object = None) -> list[float]:
-    """Smallest possible length of each link segment (m) over the joint range.
-
-    A revolute link has one length; a prismatic link is shortest where ``d + offset + q`` is
-    nearest zero inside its limits.
+        shortest: Return the smallest lengths instead of the largest.
     """
     lim = _limits(robot, qlim)
     out = []
@@ -252,7 +237,10 @@ def _shortest_lengths(robot: DHRobot, qlim: object = None) -> list[float]:
         else:
             off = _scalar(link.offset, "offset")
             lo, hi = d + off + lim[i][0], d + off + lim[i][1]
-            dd = 0.0 if lo <= 0.0 <= hi else min(abs(lo), abs(hi))
+            if shortest:
+                dd = 0.0 if lo <= 0.0 <= hi else min(abs(lo), abs(hi))
+            else:
+                dd = max(abs(lo), abs(hi))
         out.append(math.hypot(a, dd))
     return out
 
@@ -289,7 +277,7 @@ def self_collision_pairs(
         >>> self_collision_pairs(dhkin.load_robot("panda"))[:4]
         [(0, 3), (0, 4), (0, 5), (0, 6)]
     """
-    lengths = _shortest_lengths(robot, qlim)
+    lengths = _link_lengths(robot, qlim, shortest=True)
     radii = robot.radius.tolist()
     if tool_radius is not None:
         _check_tool_radius(robot, tool_radius)

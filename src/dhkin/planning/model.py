@@ -193,21 +193,25 @@ class CollisionModel:
             p0, p1 = self._segments(q.reshape(-1, self.robot.n))
             best = torch.full(p0.shape[1:2], math.inf, dtype=q.dtype, device=q.device)
             if self._sphere is not None or self._box is not None or self._half is not None:
-                a, b = p0.unsqueeze(-1), p1.unsqueeze(-1)  # (3, S, m, 1) against (3, 1, 1, O)
-                parts = []
-                if self._sphere is not None:
-                    parts.append(kern.seg_sphere(a, b, *self._sphere))
-                if self._half is not None:
-                    parts.append(kern.seg_halfspace(a, b, *self._half))
-                if self._box is not None:
-                    parts.append(self._box_distance(a, b, exact_below))
-                d = parts[0] if len(parts) == 1 else torch.cat(parts, dim=-1)
+                d = self._obstacle_distances(p0, p1, exact_below)
                 best = (d - self._r).flatten(-2).amin(dim=-1)
             if self.pairs:
                 i, j = self._pi, self._pj
                 ds = kern.seg_seg(p0[..., i], p1[..., i], p0[..., j], p1[..., j])
                 best = torch.minimum(best, 0.5 * (ds - self._pr).amin(dim=-1))
         return best.reshape(batch)
+
+    def _obstacle_distances(self, p0: Tensor, p1: Tensor, exact_below: float) -> Tensor:
+        """Segment-axis distances (S, m, O) of segments (3, S, m) to every obstacle, in order."""
+        a, b = p0.unsqueeze(-1), p1.unsqueeze(-1)  # (3, S, m, 1) against (3, 1, 1, O)
+        parts = []
+        if self._sphere is not None:
+            parts.append(kern.seg_sphere(a, b, *self._sphere))
+        if self._half is not None:
+            parts.append(kern.seg_halfspace(a, b, *self._half))
+        if self._box is not None:
+            parts.append(self._box_distance(a, b, exact_below))
+        return parts[0] if len(parts) == 1 else torch.cat(parts, dim=-1)
 
     def closest(self, q: Tensor) -> tuple[float, str]:
         """The smallest signed distance at one configuration, and what it is between.
@@ -231,15 +235,8 @@ class CollisionModel:
         with torch.no_grad():
             p0, p1 = self._segments(q.reshape(1, self.robot.n))
             if self._columns:
-                a, b = p0.unsqueeze(-1), p1.unsqueeze(-1)
-                parts = []
-                if self._sphere is not None:
-                    parts.append(kern.seg_sphere(a, b, *self._sphere))
-                if self._half is not None:
-                    parts.append(kern.seg_halfspace(a, b, *self._half))
-                if self._box is not None:
-                    parts.append(self._box_distance(a, b, math.inf))
-                d = (torch.cat(parts, dim=-1) - self._radius.unsqueeze(-1))[0]  # (m, O)
+                d = self._obstacle_distances(p0, p1, math.inf)
+                d = (d - self._radius.unsqueeze(-1))[0]  # (m, O)
                 k = int(d.argmin())
                 ci, co = divmod(k, d.shape[-1])
                 best, what = float(d[ci, co]), f"{link(ci)} and obstacle {self._columns[co]}"

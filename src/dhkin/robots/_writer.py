@@ -13,14 +13,16 @@ from __future__ import annotations
 import os
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import torch
 import yaml
 
-from ..dh import DHRobot
 from ..errors import InputValueError
-from ..links import Param
+
+if TYPE_CHECKING:
+    from ..dh import DHRobot
+    from ..links import Param
 
 __all__ = ["robot_to_dict", "save_robot", "to_yaml"]
 
