@@ -152,15 +152,24 @@ def check_rigid(
     """
     if is_compiling() or t.numel() == 0:
         return
-    v = unwrapped(t).double()
+    # entries as contiguous rows (16, N): elementwise kernels, ~10x cheaper than batched
+    # 3x3 matmul and det on a large batch of goals
+    e = unwrapped(t).double().reshape(-1, 16).t().contiguous()
     tol = rigid_tolerance(t.dtype)
-    bottom = torch.tensor([0.0, 0.0, 0.0, 1.0], dtype=torch.float64, device=v.device)
-    if bool(((v[..., 3, :] - bottom).abs() > tol).any()):
+    bottom = torch.tensor([[0.0], [0.0], [0.0], [1.0]], dtype=torch.float64, device=e.device)
+    if bool(((e[12:] - bottom).abs() > tol).any()):
         raise error(f"{name}: expected a homogeneous transform with last row [0, 0, 0, 1]")
-    R = v[..., :3, :3]
-    eye = torch.eye(3, dtype=torch.float64, device=v.device)
-    orth = ((R.transpose(-1, -2) @ R - eye).abs() <= tol).all()
-    if not (bool(orth) and bool((torch.linalg.det(R) > 0).all())):
+    c = (e[0:12:4], e[1:12:4], e[2:12:4])  # the rotation's columns, (3, N) each
+
+    def dot(i: int, j: int) -> torch.Tensor:
+        return (c[i] * c[j]).sum(0)
+
+    # R^T R - I entrywise, and det R = c0 . (c1 x c2)
+    gram = torch.stack(
+        [dot(0, 0) - 1.0, dot(1, 1) - 1.0, dot(2, 2) - 1.0, dot(0, 1), dot(0, 2), dot(1, 2)]
+    )
+    det = (c[0] * torch.linalg.cross(c[1], c[2], dim=0)).sum(0)
+    if not (bool((gram.abs() <= tol).all()) and bool((det > 0).all())):
         raise error(
             f"{name}: expected a rotation (orthonormal, det +1, to {tol:g} per entry) "
             "in the top-left 3x3"

@@ -1,12 +1,13 @@
-"""Closed-form inverse kinematics: every branch of the planar 2R and 3R and the PUMA family.
+"""Closed-form inverse kinematics: every branch of the planar 2R and 3R, the PUMA and UR families.
 
 :func:`analytic` recognises the robot's family from its D-H table, solves every branch in
 closed form (batched over any leading shape; a large batch runs in cache-sized blocks of
 vectorised kernels, never a loop over targets), and validates each branch:
-it is *valid* when it exists (the target lies in the workspace to within ``tol``), it lies
-inside the joint limits after wrapping by 2π (the value in (−π, π] where two fit, the rule of
-:meth:`dhkin.DHRobot.wrap_to_limits`), and its forward kinematics reaches the target to within
-``tol`` (position in m and rotation in rad; position only for position targets). Invalid
+it is *valid* when it exists (the target lies in the workspace to within ``pos_tol``), it
+lies inside the joint limits after wrapping by 2π (the value in (−π, π] where two fit, the rule
+of :meth:`dhkin.DHRobot.wrap_to_limits`, to within ``rot_tol``), and its forward kinematics
+reaches the target to within ``pos_tol`` in m and ``rot_tol`` in rad (the geodesic angle;
+position only for position targets). Invalid
 branches hold NaN. Any other table raises :class:`~dhkin.errors.NoClosedFormError`; numeric IK
 (:func:`dhkin.ik.solve`) covers every robot.
 
@@ -23,17 +24,22 @@ Families (standard D-H, revolute joints only):
 - **PUMA family** (six links, spherical wrist; see :mod:`dhkin.ik._puma` for the conditions,
   the derivation and the geometric definition of the eight branches
   ``left/right × up/down × noflip/flip``, in the order of ``sols.branch``).
+- **UR family** (six links, joints 2, 3 and 4 parallel: the Universal Robots UR3, UR5, UR10;
+  see :mod:`dhkin.ik._ur` for the conditions, the derivation and the geometric definition of
+  the eight branches ``left/right × wristup/wristdown × elbowup/elbowdown``, in the order of
+  ``sols.branch``).
 
 Singular targets return finite, valid representatives and set ``infinite``: the 2R or 3R wrist
 point on joint 1's axis with ``|a1|`` equal to the reach of link 2 (``q1`` = the value inside
-its limits closest to 0); the PUMA shoulder, elbow and wrist singularities (see
-:mod:`dhkin.ik._puma`). At a boundary of the workspace (stretched arm, wrist centre on the
-shoulder-offset cylinder) branches coincide and are all valid.
+its limits closest to 0); the PUMA and UR shoulder, elbow and wrist singularities (see
+:mod:`dhkin.ik._puma` and :mod:`dhkin.ik._ur`). At a boundary of the workspace (stretched
+arm, wrist centre on the shoulder-offset cylinder) branches coincide and are all valid.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 import weakref
 from dataclasses import dataclass
 from typing import Literal
@@ -41,7 +47,7 @@ from typing import Literal
 import numpy as np
 import torch
 
-from .._checks import as_float_tensor, check_last_dims, is_compiling
+from .._checks import as_float_tensor, check_last_dims, check_rigid, is_compiling
 from .._parallel import run_blocks
 from ..dh import DHRobot
 from ..errors import InputDTypeError, InputShapeError, InputValueError, NoClosedFormError
@@ -50,21 +56,26 @@ from ..transform import transform_inverse
 from ._planar import PLANAR_BRANCHES, Branches, Param, phypot, psgn, solve_2r, solve_3r
 from ._puma import PUMA_BRANCHES, solve_puma
 from ._result import IKSolutions
+from ._ur import UR_BRANCHES, solve_ur
 
 __all__ = ["DEFAULT_TOL", "analytic", "closed_form_family"]
 
 Tensor = torch.Tensor
-Family = Literal["2r", "3r", "puma"]
+Family = Literal["2r", "3r", "puma", "ur"]
+Tols = tuple[float, float]  # (pos_tol in m, rot_tol in rad)
 
 DEFAULT_TOL: dict[torch.dtype, float] = {torch.float64: 1e-9, torch.float32: 2e-5}
-"""Tolerance (m and rad) used when ``tol`` is None, per dtype of the target."""
+"""Tolerance (m and rad) used when ``pos_tol`` or ``rot_tol`` is None, per dtype of the target."""
 
 CHUNK = 2048  # targets per cache-sized block of a large batch
 _STRUCT = 1e-12  # |value - expected| below which a structural table entry counts as exact
+_PUMA_FAMILY = (
+    "alpha2 = 0, |alpha1| = |alpha3| = |alpha4| = |alpha5| = pi/2, a1 = a4 = a5 = 0, d5 = 0"
+)
+_UR_FAMILY = "alpha2 = alpha3 = 0, |alpha1| = |alpha4| = |alpha5| = pi/2, a1 = a4 = a5 = 0"
 _FAMILIES = (
-    "the planar 2R and 3R (revolute, alpha = 0) and the PUMA family (6 revolute joints, "
-    "alpha2 = 0, |alpha1| = |alpha3| = |alpha4| = |alpha5| = pi/2, a1 = a4 = a5 = 0, d5 = 0) "
-    "in standard D-H"
+    f"the planar 2R and 3R (revolute, alpha = 0), the PUMA family (6 revolute joints, "
+    f"{_PUMA_FAMILY}) and the UR family (6 revolute joints, {_UR_FAMILY}) in standard D-H"
 )
 
 
@@ -91,7 +102,7 @@ def closed_form_family(robot: DHRobot) -> Family:
         robot: The robot.
 
     Returns:
-        ``"2r"``, ``"3r"`` or ``"puma"``.
+        ``"2r"``, ``"3r"``, ``"puma"`` or ``"ur"``.
 
     Raises:
         NoClosedFormError: If no closed form applies; the message says why.
@@ -116,25 +127,38 @@ def closed_form_family(robot: DHRobot) -> Family:
         return "2r"
     if robot.n != 6:
         raise _no_closed_form(robot, f"{robot.n} joints")
-    checks = [
+    shared = [
         (alpha[..., 1], 0.0, "alpha2 = 0"),
         (alpha[..., 0].cos(), 0.0, "|alpha1| = pi/2"),
-        (alpha[..., 2].cos(), 0.0, "|alpha3| = pi/2"),
         (alpha[..., 3].cos(), 0.0, "|alpha4| = pi/2"),
         (alpha[..., 4].cos(), 0.0, "|alpha5| = pi/2"),
         (a[..., 0], 0.0, "a1 = 0"),
         (a[..., 3], 0.0, "a4 = 0"),
         (a[..., 4], 0.0, "a5 = 0"),
-        (d[..., 4], 0.0, "d5 = 0"),
     ]
-    for value, expect, what in checks:
-        if not _close(value, expect):
-            raise _no_closed_form(robot, f"6R but not the PUMA family: expected {what}")
-    if _close(a[..., 1], 0.0):
-        raise _no_closed_form(robot, "PUMA family with a2 = 0, degenerate")
-    if _close(torch.hypot(a[..., 2], d[..., 3]), 0.0):
-        raise _no_closed_form(robot, "PUMA family with a3 = d4 = 0, degenerate")
-    return "puma"
+    puma = [(alpha[..., 2].cos(), 0.0, "|alpha3| = pi/2"), (d[..., 4], 0.0, "d5 = 0")]
+    ur = [(alpha[..., 2], 0.0, "alpha3 = 0")]
+
+    def first_miss(checks: list[tuple[Tensor, float, str]]) -> str | None:
+        return next((what for value, expect, what in checks if not _close(value, expect)), None)
+
+    miss_puma, miss_ur = first_miss(shared + puma), first_miss(shared + ur)
+    if miss_puma is None:
+        if _close(a[..., 1], 0.0):
+            raise _no_closed_form(robot, "PUMA family with a2 = 0, degenerate")
+        if _close(torch.hypot(a[..., 2], d[..., 3]), 0.0):
+            raise _no_closed_form(robot, "PUMA family with a3 = d4 = 0, degenerate")
+        return "puma"
+    if miss_ur is None:
+        for i in (1, 2):
+            if _close(a[..., i], 0.0):
+                raise _no_closed_form(robot, f"UR family with a{i + 1} = 0, degenerate")
+        return "ur"
+    raise _no_closed_form(
+        robot,
+        f"6R but neither the PUMA family (expected {miss_puma}) nor the UR family "
+        f"(expected {miss_ur})",
+    )
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -237,7 +261,7 @@ def _fk_ok(
     cand: Tensor,
     goal: Tensor,
     pose: bool,
-    tol: float,
+    tols: Tols,
     fk_batch: torch.Size | None,
 ) -> Tensor:
     """FK residual check of the candidate branches.
@@ -250,7 +274,7 @@ def _fk_ok(
         goal: World targets as the first three rows of flattened 4x4 transforms, (B, 12)
             (only the position entries are read for a position target).
         pose: Whether the rotation is checked as well.
-        tol: Tolerance (m, rad).
+        tols: Tolerances ``(pos_tol, rot_tol)``, m and rad.
         fk_batch: The batch shape the flat B comes from when the robot has batched
             parameters, else None.
 
@@ -262,7 +286,7 @@ def _fk_ok(
     chain = robot._chain
     if fk_batch is None and chain.constant:  # the fused recursion and residual
         fn = chain.residual_program(pose).fn
-        tp, tr = _thresholds(tol)
+        tp, tr = _thresholds(*tols)
         c = chain._consts(goal)
         ones = (1,) * len(full)
         consts = (*(col.view(3, *ones) for col in c[:4]), c[4], c[5])
@@ -277,7 +301,7 @@ def _fk_ok(
     W = _weights(q)
     if fk_batch is not None:  # FK broadcasts the parameters' batch: branches first
         T = robot.fk(qf.t().reshape(k, *fk_batch, n), check=False).reshape(k, B, 16)
-        return cand & _within(torch.matmul((T[..., :12] - goal).square_(), W), pose, tol)
+        return cand & _within(torch.matmul((T[..., :12] - goal).square_(), W), pose, tols)
     cf = cand.reshape(k * B)
     m = int(cf.count_nonzero())
     if m == 0:
@@ -287,20 +311,21 @@ def _fk_ok(
         T = robot.fk(qf.index_select(1, idx).t(), check=False).reshape(m, 16)[:, :12]
         E = torch.matmul((T - goal.index_select(0, idx % B)).square_(), W)
         out = torch.zeros_like(cf)
-        out[idx] = _within(E, pose, tol)
+        out[idx] = _within(E, pose, tols)
         return out.reshape(k, B)
     T = robot.fk(qf.t(), check=False).reshape(k, B, 16)[..., :12]
-    return cand & _within(torch.matmul((T - goal).square_(), W), pose, tol)
+    return cand & _within(torch.matmul((T - goal).square_(), W), pose, tols)
 
 
-def _thresholds(tol: float) -> tuple[float, float]:
-    """Bounds of the squared position and Frobenius rotation residuals for ``tol`` (m, rad)."""
-    return tol * tol, 8.0 * math.sin(0.5 * tol) ** 2  # ||R - R_goal||_F = 2√2 sin(angle / 2)
+def _thresholds(pos_tol: float, rot_tol: float) -> tuple[float, float]:
+    """Bounds of the squared position and Frobenius rotation residuals (tolerances in m, rad)."""
+    # ||R - R_goal||_F = 2√2 sin(angle / 2)
+    return pos_tol * pos_tol, 8.0 * math.sin(0.5 * min(rot_tol, math.pi)) ** 2
 
 
-def _within(E: Tensor, pose: bool, tol: float) -> Tensor:
+def _within(E: Tensor, pose: bool, tols: Tols) -> Tensor:
     """(..., 2) squared position and rotation residuals -> (...) within tolerance."""
-    tp, tr = _thresholds(tol)
+    tp, tr = _thresholds(*tols)
     ok = E[..., 0] <= tp
     if pose:
         ok &= E[..., 1] <= tr
@@ -314,7 +339,7 @@ def _finish(
     lim: list[list[float]],
     goal: Tensor,
     pose: bool,
-    tol: float,
+    tols: Tols,
     fk_batch: torch.Size | None,
     out: tuple[Tensor, Tensor, Tensor] | None = None,
 ) -> IKSolutions:
@@ -327,7 +352,8 @@ def _finish(
         lim: Joint limits, n pairs.
         goal: World targets as the first three rows of flattened 4x4 transforms, (B, 12).
         pose: Whether the rotation is checked as well.
-        tol: Tolerance.
+        tols: Tolerances ``(pos_tol, rot_tol)``; ``rot_tol`` also snaps joint values onto
+            their limits.
         fk_batch: See :func:`_fk_ok`.
         out: Optional ``(q, valid, infinite)`` buffers, (B, k, n), (B, k), (B,), to write the
             result into.
@@ -338,7 +364,7 @@ def _finish(
     qs: list[Tensor] = []
     cand: Tensor | None = br.real
     for i, th in enumerate(br.theta):
-        qi, oki = _wrap(th if _zero(const[i]) else th - const[i], lim[i][0], lim[i][1], tol)
+        qi, oki = _wrap(th if _zero(const[i]) else th - const[i], lim[i][0], lim[i][1], tols[1])
         qs.append(qi)
         if oki is not None:
             cand = oki if cand is None else cand & oki
@@ -351,7 +377,7 @@ def _finish(
         cand = cand.expand(full).reshape(k, B)
     with torch.no_grad():  # a mask: no graph through the parameters' FK
         qd = [x.detach() for x in qs]
-        valid = _fk_ok(robot, qd, full, cand, goal.detach(), pose, tol, fk_batch)
+        valid = _fk_ok(robot, qd, full, cand, goal.detach(), pose, tols, fk_batch)
     q = torch.stack([x.expand(full) for x in qs]).reshape(robot.n, k, B)
     if br.infinite is None:
         inf = torch.zeros((B,), dtype=torch.bool, device=q.device)
@@ -400,36 +426,94 @@ def _flat_transform(T: Tensor | None, like: Tensor, bshape: torch.Size) -> Tenso
     return T.expand(*bshape, 4, 4).reshape(-1, 4, 4)
 
 
+_LABELS: dict[Family, tuple[str, ...]] = {
+    "2r": PLANAR_BRANCHES,
+    "3r": PLANAR_BRANCHES,
+    "puma": PUMA_BRANCHES,
+    "ur": UR_BRANCHES,
+}
+_FAMILY_NAMES: dict[Family, str] = {
+    "2r": "planar 2R",
+    "3r": "planar 3R",
+    "puma": "PUMA-family arm",
+    "ur": "UR-family arm",
+}
+
+
+def _deprecated_tol(
+    tol: float | None, pos_tol: float | None, rot_tol: float | None
+) -> tuple[float | None, float | None]:
+    """``(pos_tol, rot_tol)`` with the deprecated ``tol`` resolved.
+
+    ``tol`` warns, and is an error when given with either of the others.
+    """
+    if tol is None:
+        return pos_tol, rot_tol
+    if pos_tol is not None or rot_tol is not None:
+        raise InputValueError(
+            "tol: deprecated alias of pos_tol and rot_tol; give either tol or "
+            "pos_tol/rot_tol, not both"
+        )
+    warnings.warn(
+        "dhkin.ik.analytic: tol= is deprecated; use pos_tol= (m) and rot_tol= (rad)",
+        DeprecationWarning,
+        stacklevel=3,
+    )
+    return tol, tol
+
+
+def _tolerance(value: float | None, name: str, dtype: torch.dtype) -> float:
+    """A positive tolerance, or the dtype's default for None."""
+    v = DEFAULT_TOL[dtype] if value is None else float(value)
+    if not v > 0.0:
+        raise InputValueError(f"{name}: expected a positive tolerance, got {value!r}")
+    return v
+
+
 # ------------------------------------------------------------------------------ public
 def analytic(
     robot: DHRobot,
     T_goal: Tensor | None = None,
     *,
     position: Tensor | None = None,
-    tol: float | None = None,
+    pos_tol: float | None = None,
+    rot_tol: float | None = None,
     check: bool = True,
+    tol: float | None = None,
 ) -> IKSolutions:
-    """Every closed-form IK branch of a planar 2R or 3R or a PUMA-family arm.
+    """Every closed-form IK branch of a planar 2R or 3R, a PUMA-family or a UR-family arm.
 
     Args:
         robot: The robot; its table decides the family (see the module docstring).
         T_goal: Target tool poses in the world frame, (..., 4, 4) (the 2R uses the position).
         position: Position-only targets instead of ``T_goal`` (planar 2R only): (..., 3) in
             the world frame, or (..., 2) in the plane of the arm's base frame (m).
-        tol: Tolerance for validity, in m (position) and rad (rotation, joint limits); None
-            for :data:`DEFAULT_TOL` of the target's dtype (1e-9 in float64, 2e-5 in float32).
-        check: Check the target for NaN and Inf (skipped under ``torch.compile``).
+        pos_tol: Position tolerance for validity, m (also the reach tolerance of each
+            branch); None for :data:`DEFAULT_TOL` of the target's dtype (1e-9 in float64,
+            2e-5 in float32).
+        rot_tol: Rotation tolerance for validity, rad (the geodesic angle of Rᵀ R_goal; also
+            how far a joint value may lie outside its limits and be snapped onto them); None
+            for :data:`DEFAULT_TOL` of the target's dtype.
+        check: Check the target for NaN and Inf, and that ``T_goal`` is a rigid transform
+            (skipped under ``torch.compile``).
+        tol: Deprecated alias that sets both ``pos_tol`` and ``rot_tol`` (a
+            ``DeprecationWarning``; giving it with either of them is an error).
 
     Returns:
         :class:`~dhkin.ik.IKSolutions` with ``q`` (..., k, n) rad (NaN where invalid),
         ``valid`` (..., k), ``infinite`` (...) and the ``k`` labels of ``branch`` (2 for the
-        planar arms, 8 for the PUMA family). The dtype and device follow the target; ``...``
-        is the target's batch broadcast with that of batched robot parameters.
+        planar arms, 8 for the PUMA and UR families). The dtype and device follow the
+        target; ``...`` is the target's batch broadcast with that of batched robot
+        parameters.
 
     Raises:
         NoClosedFormError: If the robot has no closed form here (use :func:`dhkin.ik.solve`).
-        InputValueError: If neither or both of ``T_goal`` and ``position`` are given, or a
-            position target is given for an arm that needs a pose.
+        InputValueError: If neither or both of ``T_goal`` and ``position`` are given, a
+            position target is given for an arm that needs a pose, ``T_goal`` is not a rigid
+            transform (rotation block orthonormal with determinant +1 and last row
+            ``[0, 0, 0, 1]``, each entry to 1e-6 in float64 and 1e-4 in float32, see
+            :func:`dhkin._checks.rigid_tolerance`), a tolerance is not positive, or ``tol``
+            is given with ``pos_tol`` or ``rot_tol``.
         InputShapeError: If a target has the wrong shape.
         InputDTypeError: If a target is not float32 or float64.
 
@@ -442,16 +526,19 @@ def analytic(
     """
     table = _constant_table(robot)
     family = closed_form_family(robot) if table is None else table.family
+    pos_tol, rot_tol = _deprecated_tol(tol, pos_tol, rot_tol)
     if (T_goal is None) == (position is None):
         raise InputValueError("T_goal, position: expected exactly one of them")
     if T_goal is not None:
         goal = _as_target(T_goal, "T_goal", check)
         check_last_dims(goal, "T_goal", (4, 4), "homogeneous transforms")
+        if check:
+            check_rigid(goal, "T_goal", error=InputValueError)
     else:
         if family != "2r":
             raise InputValueError(
                 f"position: position-only targets need a planar 2R; {robot.name!r} is a "
-                f"{'planar 3R' if family == '3r' else 'PUMA-family arm'} and needs T_goal "
+                f"{_FAMILY_NAMES[family]} and needs T_goal "
                 "(..., 4, 4)"
             )
         goal = _as_target(position, "position", check)
@@ -460,9 +547,7 @@ def analytic(
                 f"position: expected shape (..., 3) or (..., 2) point targets, got "
                 f"{tuple(goal.shape)}"
             )
-    tol_v = DEFAULT_TOL[goal.dtype] if tol is None else float(tol)
-    if not tol_v > 0.0:
-        raise InputValueError(f"tol: expected a positive tolerance, got {tol!r}")
+    tols = (_tolerance(pos_tol, "pos_tol", goal.dtype), _tolerance(rot_tol, "rot_tol", goal.dtype))
     npt = 2 if T_goal is not None else 1  # trailing dimensions of one target
     tail = goal.shape[goal.dim() - npt :]
     pshape = _param_shape(robot) if table is None else _param_shape(robot, frames_only=True)
@@ -470,7 +555,7 @@ def analytic(
     B = math.prod(bshape)
     k = 2 if family in ("2r", "3r") else 8
     if B == 0:
-        labels = PLANAR_BRANCHES if k == 2 else PUMA_BRANCHES
+        labels = _LABELS[family]
         return IKSolutions(
             q=goal.new_empty((*bshape, k, robot.n)),
             valid=torch.zeros((*bshape, k), dtype=torch.bool, device=goal.device),
@@ -478,7 +563,7 @@ def analytic(
             branch=labels,
         )
     gf = goal.expand(*bshape, *tail).reshape(B, *tail)
-    solver = _Solver(robot, family, goal, tol_v, bshape if len(pshape) else None, table)
+    solver = _Solver(robot, family, goal, tols, bshape if len(pshape) else None, table)
     grad = torch.is_grad_enabled() and goal.requires_grad
     if len(pshape) or grad or B <= CHUNK or is_compiling():
         sols = solver(gf)
@@ -505,7 +590,7 @@ class _Solver:
         robot: The robot.
         family: Its closed-form family.
         goal: The targets (for dtype and device).
-        tol: Tolerance.
+        tols: Tolerances ``(pos_tol, rot_tol)``.
         fk_batch: The broadcast batch shape when the robot has batched parameters, else None;
             parameters are then flattened to (B,).
     """
@@ -515,14 +600,14 @@ class _Solver:
         robot: DHRobot,
         family: Family,
         goal: Tensor,
-        tol: float,
+        tols: Tols,
         fk_batch: torch.Size | None,
         table: _Table | None = None,
     ) -> None:
         dtype, device = goal.dtype, goal.device
-        self.robot, self.family, self.tol, self.fk_batch = robot, family, tol, fk_batch
+        self.robot, self.family, self.tols, self.fk_batch = robot, family, tols, fk_batch
         self.lim: list[list[float]] = robot.qlim.tolist() if table is None else table.lim
-        self.labels = PLANAR_BRANCHES if family in ("2r", "3r") else PUMA_BRANCHES
+        self.labels = _LABELS[family]
         bshape = fk_batch if fk_batch is not None else torch.Size()
 
         def col(name: str) -> tuple[Param, ...]:
@@ -568,8 +653,11 @@ class _Solver:
                 if tool is not None:
                     E6 = E6 @ tool
                 right = transform_inverse(E6, check=False)
-            self.sign = tuple(psgn(alpha[i]) for i in (0, 2, 3, 4))
-            self.sing_tol = 0.1 * tol  # the representative's rotation error is <= 2 sin t5
+            twists = (0, 2, 3, 4) if family == "puma" else (0, 3, 4)
+            self.sign = tuple(psgn(alpha[i]) for i in twists)
+            # the representative's rotation error is <= 2 sin t5, its position error
+            # <= 2 |d6| sin t5
+            self.sing_tol = 0.1 * min(tols)
         self.right = right
         # constant base and tool: one (16, 16) map of flattened transforms, kron(A, C^T)
         self.K: Tensor | None = None
@@ -601,7 +689,8 @@ class _Solver:
         Returns:
             The solutions, ``q`` (B, k, n).
         """
-        lim, c, d, a, tol = self.lim, self.const, self.d, self.a, self.tol
+        lim, c, d, a, tols = self.lim, self.const, self.d, self.a, self.tols
+        tol = tols[0]  # the solvers' reach tolerance, m
         B = gf.shape[0]
         br: Branches
         if self.family == "2r":
@@ -619,12 +708,16 @@ class _Solver:
             p0 = p if self.base_inv is None else _apply(self.base_inv, p)
             tp = None if self.tool_p is None else (self.tool_p[0], self.tool_p[1])
             br = solve_2r(p0.t(), (c[0], c[1]), (a[0], a[1]), tp, _rep(*lim[0]), tol)
-            return _finish(self.robot, br, c, lim, goal, False, tol, self.fk_batch, out)
+            return _finish(self.robot, br, c, lim, goal, False, tols, self.fk_batch, out)
         goal = gf.reshape(B, 16)[:, :12]
         Tt = self._strip(gf)
         if self.family == "3r":
             br = solve_3r(Tt, (c[0], c[1], c[2]), (a[0], a[1], a[2]), _rep(*lim[0]), tol)
-        else:
+        elif self.family == "puma":
             reps = (_rep(*lim[0]), _rep(*lim[1]), _rep(*lim[3]))
             br = solve_puma(Tt, c, d, a, self.sign, reps, tol, self.sing_tol)
-        return _finish(self.robot, br, c, lim, goal, True, tol, self.fk_batch, out)
+        else:
+            br = solve_ur(
+                Tt, c, d, a, self.sign, (_rep(*lim[0]), _rep(*lim[1])), tol, self.sing_tol
+            )
+        return _finish(self.robot, br, c, lim, goal, True, tols, self.fk_batch, out)

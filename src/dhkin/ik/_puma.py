@@ -54,13 +54,14 @@ from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import dataclass
 
 import torch
 
 from .._checks import is_compiling
 from ._planar import Branches, Param, axpy, pair, psgn, scale, two_link, where_rare
 
-__all__ = ["PUMA_BRANCHES", "solve_puma"]
+__all__ = ["PUMA_BRANCHES", "Shoulder", "shoulder", "solve_puma"]
 
 Tensor = torch.Tensor
 
@@ -68,6 +69,66 @@ PUMA_BRANCHES = tuple(
     "-".join(p) for p in itertools.product(("left", "right"), ("up", "down"), ("noflip", "flip"))
 )
 """Branch labels of the PUMA family, in order: ``left-up-noflip``, ``left-up-flip``, ..."""
+
+
+@dataclass(frozen=True)
+class Shoulder:
+    """Both shoulder branches (``left``, ``right``) of the PUMA and UR families.
+
+    Joint 2's axis is normal to ``z0`` and the arm's plane lies at lateral offset ``dl``
+    from ``z0`` along it.
+
+    Attributes:
+        X: (2, B) x coordinate of the wrist point in frame 1 (its y coordinate is
+            ``s1 (p_z - d1)`` and its z coordinate ``dl``), m.
+        t1: (2, B) D-H angle of joint 1, rad.
+        real: (B,) bool, or None where it cannot fail: the wrist point lies outside the
+            shoulder-offset cylinder (to within ``tol``).
+        infinite: (B,) bool, or None where it cannot happen: ``dl = 0`` and the wrist point
+            on ``z0``; ``t1`` then holds the representative.
+    """
+
+    X: Tensor
+    t1: Tensor
+    real: Tensor | None
+    infinite: Tensor | None
+
+
+def shoulder(px: Tensor, py: Tensor, dl: Param, s1: Param, rep1: Param, tol: float) -> Shoulder:
+    """Solve ``Rz(t1) (X, -s1 dl) = (p_x, p_y)`` for the left and right shoulders.
+
+    Args:
+        px, py: The wrist point in frame 0, (B,) m.
+        dl: Lateral offset of the arm's plane from ``z0``, along joint 2's axis, m.
+        s1: ``sin alpha1`` (±1).
+        rep1: ``t1`` returned where the wrist point is on ``z0`` and ``dl = 0``.
+        tol: Tolerance in m.
+
+    Returns:
+        The branches, in the order of the shoulder labels (see the module docstring).
+    """
+    g = psgn(dl)
+    rxy2 = torch.addcmul(px * px, py, py)
+    X = pair(-s1 * g, s1 * g, px) * torch.add(rxy2, -dl * dl).clamp_(min=0.0).sqrt_()
+    sdl = s1 * dl
+    if isinstance(sdl, float) and sdl == 0.0:
+        t1 = torch.atan2(X * py, X * px)
+    else:
+        t1 = torch.atan2(axpy(X * py, sdl, px), axpy(X * px, -sdl, py))
+    real: Tensor | None = None  # wrist point outside the shoulder-offset cylinder
+    inf: Tensor | None = None
+    h = 0.5 * tol  # so that the representative reaches the target within tol
+    if isinstance(dl, float):
+        if abs(dl) > h:
+            real = rxy2 >= max(abs(dl) - tol, 0.0) ** 2
+        else:  # no offset: the waist axis is a singularity
+            inf = rxy2 <= h * h
+    else:
+        real = rxy2 >= (dl.abs() - tol).clamp(min=0.0).square()
+        inf = (rxy2 <= h * h) & (dl.abs() <= h)
+    if inf is not None:
+        t1 = where_rare(inf, rep1, t1)
+    return Shoulder(X=X, t1=t1, real=real, infinite=inf)
 
 
 def solve_puma(
@@ -110,30 +171,11 @@ def solve_puma(
     pz = axpy(T06[11], -d6, az)
     # 2. shoulder, (2, B): left, right
     dl = d2 + d3
-    g = psgn(dl)
-    rxy2 = torch.addcmul(px * px, py, py)
-    X = pair(-s1 * g, s1 * g, T06) * torch.add(rxy2, -dl * dl).clamp_(min=0.0).sqrt_()
-    sdl = s1 * dl
-    if isinstance(sdl, float) and sdl == 0.0:
-        t1 = torch.atan2(X * py, X * px)
-    else:
-        t1 = torch.atan2(axpy(X * py, sdl, px), axpy(X * px, -sdl, py))
-    real: Tensor | None = None  # wrist centre outside the shoulder-offset cylinder
-    inf: Tensor | None = None
-    h = 0.5 * tol  # so that the representative reaches the target within tol
-    if isinstance(dl, float):
-        if abs(dl) > h:
-            real = rxy2 >= max(abs(dl) - tol, 0.0) ** 2
-        else:  # no offset: the waist axis is a singularity
-            inf = rxy2 <= h * h
-    else:
-        real = rxy2 >= (dl.abs() - tol).clamp(min=0.0).square()
-        inf = (rxy2 <= h * h) & (dl.abs() <= h)
-    if inf is not None:
-        t1 = where_rare(inf, rep[0] + const[0], t1)
+    sh = shoulder(px, py, dl, s1, rep[0] + const[0], tol)
+    X, t1, real, inf = sh.X, sh.t1, sh.real, sh.infinite
     # 3. elbow, (2, 2, B): (shoulder, elbow)
     Y = scale(s1, torch.add(pz, -d1))
-    ga = g * psgn(a2)
+    ga = psgn(dl) * psgn(a2)
     up = pair(ga, -ga, T06)  # sign of sin(psi) of "up", for left and right
     elbow = torch.stack((up, -up), dim=1)
     el = two_link(X, Y, a2, a3, -s3 * d4, elbow, rep[1] + const[1], tol)
