@@ -510,7 +510,6 @@ def test_ur5_matches_robotics_toolbox_closed_form() -> None:
         assert (d.amin(1) < 1e-7).all(), i  # and each of ours is theirs
 
 
-@pytest.mark.slow
 def test_ur5_agrees_with_numeric_ik() -> None:
     """10,000 targets, half reachable and half random poses in a 1 m box: a target that
     ik.solve reaches has a valid branch, and a target with a valid branch is one that

@@ -41,12 +41,12 @@ up:
   the ``z0`` axis to the arm's plane) points to the right of the horizontal reach from the
   arm's plane to ``o5`` (``right``: ``s1 dl X > 0``; with ``dl = 0``, ``s1 X > 0``).
 - wrist ``wristup`` / ``wristdown``: ``z4 · (z3 × z5) <= 0`` or ``>= 0`` for the axes of joints
-  4, 5 and 6 (the PUMA's ``noflip`` / ``flip`` condition); for a positive ``d5`` "up" puts the
-  centre ``o4`` of joint 5 on the side of ``z3 × z5`` from ``o5``, above it when the tool
-  points horizontally away from the base. For ``ur5.yaml`` (``s4 = 1``, ``s5 = -1``, zero
-  ``theta`` and ``offset``) ``wristup`` is ``sin q5 <= 0``.
+  4, 5 and 6 (the PUMA's ``noflip`` / ``flip`` condition); for a positive ``d5``, ``wristup``
+  puts ``o4`` (on joint 5's axis) on the side of ``z3 × z5`` from ``o5``. For ``ur5.yaml``
+  (``s4 = 1``, ``s5 = -1``, zero ``theta`` and ``offset``) ``wristup`` is ``sin q5 <= 0``.
+  The two wrist branches differ in ``o4`` by ``2 d5``, so they differ in joints 2 to 4 too.
 - elbow ``elbowup`` / ``elbowdown``: the elbow (origin of frame 2) lies above or below the line
-  from the shoulder (origin of frame 1) to the centre ``o3`` of joint 4, in the arm's plane.
+  from the shoulder (origin of frame 1) to ``o3`` (on joint 4's axis), in the arm's plane.
   The label is the turning sense of the elbow, ``sin t3``'s sign (a fixed sign per shoulder
   branch, as for the PUMA), so that it never changes inside the workspace; "above" holds as
   stated wherever ``o3`` and ``o5`` lie on the same side of the vertical through the
@@ -64,7 +64,9 @@ tolerance, as for the PUMA):
   joint 2's axis to ``o5`` (with ``d5 = 0``, or ``o5`` on joint 2's axis, ``z4`` is taken
   along that line, or along frame 1's x axis). ``t6`` takes up the rest.
 - shoulder (``dl = 0`` and ``o5`` on ``z0``): ``q1`` is the value inside its limits closest
-  to 0;
+  to 0. Unlike the PUMA's, this representative can miss a target that other values of
+  ``q1`` reach, since ``z4``, and with it ``o4``, turns with ``q1``; it needs a table without
+  lateral offset, which no UR arm is;
 - elbow (``|a2| = |a3|`` and ``o3`` on joint 2's axis): ``q2`` likewise.
 """
 
