@@ -15,6 +15,7 @@ import pytest
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from random_poses import random_transform
 
 import dhkin
 from dhkin.robots import load_robot
@@ -22,7 +23,6 @@ from dhkin.robots import load_robot
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
     import roboticstoolbox as rtb
-    from scipy.spatial.transform import Rotation
     from spatialmath import SE3
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
@@ -42,13 +42,6 @@ def rtb_fk_all(robot: Any, q: np.ndarray) -> np.ndarray:
     return np.stack([np.stack([T.A for T in robot.fkine_all(qi)]) for qi in q])
 
 
-def random_transform(rng: np.random.Generator) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = Rotation.from_rotvec(rng.uniform(-2.0, 2.0, 3)).as_matrix()
-    T[:3, 3] = rng.uniform(-1.0, 1.0, 3)
-    return T
-
-
 @st.composite
 def tables(draw: st.DrawFn) -> dict[str, Any]:
     """A random D-H table as plain numbers: kinds, params, convention, base, tool."""
@@ -65,8 +58,8 @@ def tables(draw: st.DrawFn) -> dict[str, Any]:
         "alpha": rng.choice([0.0, PI / 2, -PI / 2, PI, 1.0], n) * (rng.uniform(size=n) < 0.7)
         + rng.uniform(-PI, PI, n) * (rng.uniform(size=n) >= 0.7),
         "offset": rng.uniform(-1.0, 1.0, n),
-        "base": random_transform(rng) if draw(st.booleans()) else None,
-        "tool": random_transform(rng) if draw(st.booleans()) else None,
+        "base": random_transform(rng).numpy() if draw(st.booleans()) else None,
+        "tool": random_transform(rng).numpy() if draw(st.booleans()) else None,
         "rng": rng,
     }
 

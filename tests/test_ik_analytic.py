@@ -21,6 +21,7 @@ import seed_tables
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from random_poses import random_transform
 
 import dhkin
 from dhkin.errors import InputDTypeError, InputShapeError, InputValueError, NoClosedFormError
@@ -61,20 +62,6 @@ def puma560_corke(limits: bool = True) -> dhkin.DHRobot:
     return dhkin.DHRobot(links, name="puma560_corke")
 
 
-def random_transform(gen: torch.Generator) -> torch.Tensor:
-    """A random rigid transform (float64)."""
-    rv = (torch.rand(3, generator=gen, dtype=torch.float64) * 2 - 1) * 2.0
-    th = torch.linalg.vector_norm(rv)
-    k = rv / th
-    K = torch.tensor(
-        [[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]], dtype=torch.float64
-    )
-    T = torch.eye(4, dtype=torch.float64)
-    T[:3, :3] = torch.eye(3, dtype=torch.float64) + th.sin() * K + (1 - th.cos()) * K @ K
-    T[:3, 3] = (torch.rand(3, generator=gen, dtype=torch.float64) * 2 - 1) * 0.5
-    return T
-
-
 def uniform(gen: torch.Generator, lo: float, hi: float) -> float:
     return lo + (hi - lo) * float(torch.rand((), generator=gen, dtype=torch.float64))
 
@@ -111,8 +98,8 @@ def random_puma(seed: int, *, frames: bool = True, limits: bool = False) -> dhki
                 qlim=qlim,
             )
         )
-    base = random_transform(gen) if frames else None
-    tool = random_transform(gen) if frames else None
+    base = random_transform(gen, reach=0.5) if frames else None
+    tool = random_transform(gen, reach=0.5) if frames else None
     return dhkin.DHRobot(links, base=base, tool=tool, name=f"puma_family_{seed}")
 
 
@@ -410,8 +397,8 @@ def random_ur(
                 qlim=qlim,
             )
         )
-    base = random_transform(gen) if frames else None
-    tool = random_transform(gen) if frames else None
+    base = random_transform(gen, reach=0.5) if frames else None
+    tool = random_transform(gen, reach=0.5) if frames else None
     return dhkin.DHRobot(links, base=base, tool=tool, name=f"ur_family_{seed}")
 
 
@@ -691,12 +678,12 @@ def test_2r_roundtrip(tool: str | None) -> None:
         T_tool = torch.eye(4, dtype=torch.float64)
         T_tool[:2, 3] = torch.tensor([0.15, -0.3])
     elif tool == "general":
-        T_tool = random_transform(gen)
+        T_tool = random_transform(gen, reach=0.5)
     links = [
         dhkin.Revolute(a=0.7, d=0.1, theta=0.3, offset=-0.2, qlim=(-2.5, 2.5)),
         dhkin.Revolute(a=0.4, d=-0.05, offset=0.4),
     ]
-    robot = dhkin.DHRobot(links, base=random_transform(gen), tool=T_tool)
+    robot = dhkin.DHRobot(links, base=random_transform(gen, reach=0.5), tool=T_tool)
     q = random_q(robot, 300, gen, torch.float64)
     T = robot.fk(q)
     for sols in (analytic(robot, T), analytic(robot, position=T[:, :3, 3])):
@@ -770,7 +757,9 @@ def test_3r_roundtrip_and_non_planar_goal() -> None:
         dhkin.Revolute(a=0.4, theta=-0.2),
         dhkin.Revolute(a=0.2, qlim=(-2.0, 2.0)),
     ]
-    robot = dhkin.DHRobot(links, base=random_transform(gen), tool=random_transform(gen))
+    robot = dhkin.DHRobot(
+        links, base=random_transform(gen, reach=0.5), tool=random_transform(gen, reach=0.5)
+    )
     q = random_q(robot, 300, gen, torch.float64)
     T = robot.fk(q)
     sols = analytic(robot, T)
@@ -842,7 +831,7 @@ def test_batched_parameters(name: str) -> None:
         torch.testing.assert_close(analytic(one, T[i]).q, sols.q[i], equal_nan=True)
     check_recovered(q, sols, 1e-7)
     # a batched base with a constant table
-    bases = torch.stack([random_transform(gen) for _ in range(3)])
+    bases = torch.stack([random_transform(gen, reach=0.5) for _ in range(3)])
     robot = dhkin.DHRobot(base.links, base=bases)
     T = robot.fk(q)
     sols = analytic(robot, T)

@@ -19,6 +19,7 @@ import seed_tables
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from random_poses import random_transform
 
 import dhkin
 from dhkin._engine import jacobian as jac_module
@@ -29,7 +30,6 @@ from dhkin.jacobian import Frame, jacobian
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
     import roboticstoolbox as rtb
-    from scipy.spatial.transform import Rotation
     from spatialmath import SE3
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
@@ -48,13 +48,6 @@ def puma(**kw: Any) -> dhkin.DHRobot:
     return seed_tables.seed_puma(**kw)
 
 
-def random_transform(rng: np.random.Generator) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = Rotation.from_rotvec(rng.uniform(-2.0, 2.0, 3)).as_matrix()
-    T[:3, 3] = rng.uniform(-1.0, 1.0, 3)
-    return T
-
-
 @st.composite
 def tables(draw: st.DrawFn) -> dict[str, Any]:
     """A random D-H table: kinds, parameters, convention, base and tool (or None)."""
@@ -69,8 +62,8 @@ def tables(draw: st.DrawFn) -> dict[str, Any]:
         "a": rng.uniform(-1.0, 1.0, n) * (rng.uniform(size=n) < 0.7),
         "alpha": np.where(rng.uniform(size=n) < 0.7, special, rng.uniform(-PI, PI, n)),
         "offset": rng.uniform(-1.0, 1.0, n),
-        "base": random_transform(rng) if draw(st.booleans()) else None,
-        "tool": random_transform(rng) if draw(st.booleans()) else None,
+        "base": random_transform(rng).numpy() if draw(st.booleans()) else None,
+        "tool": random_transform(rng).numpy() if draw(st.booleans()) else None,
         "rng": rng,
     }
 
@@ -132,8 +125,8 @@ def random_robot(seed: int, n: int = 5, **kw: Any) -> dhkin.DHRobot:
         "revolute": [bool(b) for b in rng.uniform(size=n) < 0.7],
         "modified": kw.pop("modified", False),
         **{f: rng.uniform(-1.0, 1.0, n) for f in FIELDS},
-        "base": random_transform(rng),
-        "tool": random_transform(rng),
+        "base": random_transform(rng).numpy(),
+        "tool": random_transform(rng).numpy(),
     }
     return build_ours(t)
 
@@ -253,7 +246,7 @@ def test_batched_paths_equal_looped(modified: bool, frame: Frame, monkeypatch: A
 
 
 def test_float32_matches_float64() -> None:
-    robot = puma(tool=torch.tensor(random_transform(np.random.default_rng(5))))
+    robot = puma(tool=torch.tensor(random_transform(np.random.default_rng(5)).numpy()))
     q = torch.rand(400, 6, dtype=F64) * 6 - 3
     for frame in FRAMES:
         J64 = robot.jacobian(q, frame=frame)
@@ -266,8 +259,8 @@ def test_tensor_parameters_broadcast_and_match_floats() -> None:
     base_robot = random_robot(6, 4)
     rng = np.random.default_rng(6)
     d = torch.tensor(rng.uniform(-1, 1, (3, 1, 4)), requires_grad=True)
-    bases = torch.tensor(np.stack([random_transform(rng) for _ in range(3)]))[:, None]
-    tools = torch.tensor(np.stack([random_transform(rng) for _ in range(2)]))
+    bases = torch.tensor(np.stack([random_transform(rng).numpy() for _ in range(3)]))[:, None]
+    tools = torch.tensor(np.stack([random_transform(rng).numpy() for _ in range(2)]))
     robot = base_robot.replace(d=d, base=bases, tool=tools)
     q = torch.rand(2, 4, dtype=F64)
     for frame in FRAMES:
@@ -338,7 +331,7 @@ def test_gradgradcheck_joints() -> None:
     ids=["zero", "pi", "stretched", "wrist"],
 )
 def test_finite_gradients_at_special_points(q: list[float]) -> None:
-    robot = puma(tool=torch.tensor(random_transform(np.random.default_rng(1))))
+    robot = puma(tool=torch.tensor(random_transform(np.random.default_rng(1)).numpy()))
     qt = torch.tensor(q, dtype=F64, requires_grad=True)
     tens = robot.replace(a=robot.a.clone().requires_grad_())
     for r in (robot, tens):

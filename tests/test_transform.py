@@ -9,9 +9,10 @@ import pytest
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from random_poses import random_transform
 
 from dhkin.errors import InputDTypeError, InputShapeError, InputValueError
-from dhkin.rotation import rotvec_to_matrix, rotx, roty, rotz
+from dhkin.rotation import rotx, roty, rotz
 from dhkin.transform import (
     PointAcceleration,
     compose,
@@ -44,14 +45,6 @@ SEEDS = st.integers(min_value=0, max_value=2**31 - 1)
 
 def tol(dtype: torch.dtype) -> float:
     return 1e-5 if dtype == torch.float32 else 1e-12
-
-
-def random_transform(
-    shape: tuple[int, ...], dtype: torch.dtype, g: torch.Generator
-) -> torch.Tensor:
-    rv = torch.randn(*shape, 3, generator=g, dtype=F64)
-    p = torch.randn(*shape, 3, generator=g, dtype=F64)
-    return make_transform(rotvec_to_matrix(rv), p).to(dtype)
 
 
 def homogeneous_apply(T: torch.Tensor, x: torch.Tensor, w: float) -> torch.Tensor:
@@ -130,9 +123,9 @@ def test_pure_transforms() -> None:
 @given(seed=SEEDS)
 def test_se3_properties(shape: tuple[int, ...], dtype: torch.dtype, seed: int) -> None:
     g = torch.Generator().manual_seed(seed)
-    A = random_transform(shape, dtype, g)
-    B = random_transform(shape, dtype, g)
-    C = random_transform(shape, dtype, g)
+    A = random_transform(g, shape, dtype=dtype, angle=3.0)
+    B = random_transform(g, shape, dtype=dtype, angle=3.0)
+    C = random_transform(g, shape, dtype=dtype, angle=3.0)
     eye = torch.eye(4, dtype=dtype).expand(*shape, 4, 4)
     atol = 10 * tol(dtype)
     Ai = transform_inverse(A)
@@ -171,9 +164,9 @@ def test_se3_properties(shape: tuple[int, ...], dtype: torch.dtype, seed: int) -
 
 def test_compose_single_and_broadcast() -> None:
     g = torch.Generator().manual_seed(0)
-    A = random_transform((), F64, g)
+    A = random_transform(g, (), dtype=F64, angle=3.0)
     torch.testing.assert_close(compose(A), A)
-    B = random_transform((5,), F64, g)
+    B = random_transform(g, (5,), dtype=F64, angle=3.0)
     assert compose(A, B).shape == (5, 4, 4)
     with pytest.raises(InputValueError, match="Ts"):
         compose()
@@ -183,7 +176,7 @@ def test_compose_single_and_broadcast() -> None:
 
 def test_transform_many_points_by_one_transform() -> None:
     g = torch.Generator().manual_seed(1)
-    T = random_transform((), F64, g)
+    T = random_transform(g, (), dtype=F64, angle=3.0)
     pts = torch.randn(7, 3, generator=g, dtype=F64)
     out = transform_points(T, pts)
     assert out.shape == (7, 3)
@@ -378,7 +371,7 @@ def test_point_motion_broadcasts() -> None:
 
 def test_gradchecks() -> None:
     g = torch.Generator().manual_seed(3)
-    T = random_transform((2,), F64, g).requires_grad_(True)
+    T = random_transform(g, (2,), dtype=F64, angle=3.0).requires_grad_(True)
     x = torch.randn(2, 3, generator=g, dtype=F64, requires_grad=True)
     assert torch.autograd.gradcheck(transform_inverse, (T,))
     assert torch.autograd.gradcheck(transform_points, (T, x))

@@ -19,6 +19,7 @@ import pytest
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from random_poses import random_transform
 
 import dhkin
 from dhkin.errors import InputValueError
@@ -44,13 +45,6 @@ pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
 PI = math.pi
 
 
-def random_transform(rng: np.random.Generator) -> torch.Tensor:
-    T = np.eye(4)
-    T[:3, :3] = Rotation.from_rotvec(rng.uniform(-3.0, 3.0, 3)).as_matrix()
-    T[:3, 3] = rng.uniform(-1.0, 1.0, 3)
-    return torch.tensor(T)
-
-
 @st.composite
 def robots(draw: st.DrawFn, max_n: int = 7) -> tuple[dhkin.DHRobot, np.random.Generator]:
     """Random robots: both conventions, prismatic joints, offsets, limits or none, base, tool."""
@@ -71,8 +65,8 @@ def robots(draw: st.DrawFn, max_n: int = 7) -> tuple[dhkin.DHRobot, np.random.Ge
     robot = dhkin.DHRobot(
         links,
         convention=draw(st.sampled_from(["standard", "modified"])),
-        base=random_transform(rng) if draw(st.booleans()) else None,
-        tool=random_transform(rng) if draw(st.booleans()) else None,
+        base=random_transform(rng, angle=3.0) if draw(st.booleans()) else None,
+        tool=random_transform(rng, angle=3.0) if draw(st.booleans()) else None,
         name="random_arm",
     )
     return robot, rng
