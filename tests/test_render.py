@@ -66,7 +66,7 @@ def test_frame_shape_dtype_and_fresh(size) -> None:
 def test_frame_array_is_the_image(size) -> None:
     rng = np.random.default_rng(sum(size))
     pixels = rng.integers(0, 256, (*size, 3), dtype=np.uint8)
-    out = frame_array(Image.fromarray(pixels, "RGB"))
+    out = frame_array(Image.fromarray(pixels))
     assert out.dtype == np.uint8 and out.flags.writeable and out.flags.c_contiguous
     np.testing.assert_array_equal(out, pixels)
 

@@ -126,7 +126,9 @@ def plan(
         self_collision_pairs: Capsule index pairs (0-based, the tool capsule ``n``) to keep
             apart instead of the default ones; giving them turns the self-collision check on.
         tool_radius: Radius of a tool capsule from frame n to the tool point (m), or None.
-        time_limit: Wall-time budget of the tree search (s); smoothing uses what is left.
+        time_limit: Wall-time budget of the tree search (s). Smoothing is bounded by
+            ``smoothing_rounds``, never by the clock, so a seed gives the same path on a busy
+            machine as on an idle one.
         max_iterations: Largest number of random samples.
         step: Largest joint-space extension (rad / m); default 0.2 times the diagonal of the
             joint box, as OMPL's RRTConnect.
@@ -256,7 +258,7 @@ def plan(
     raw = space.unwrap(out.path)
     path = raw
     if smooth:
-        path = shortcut(raw, space, checker, rng=rng, rounds=smoothing_rounds, deadline=deadline)
+        path = shortcut(raw, space, checker, rng=rng, rounds=smoothing_rounds)
     # continuous joints: shift by the multiple of 2 pi that makes the path start at q_start
     shift = start - space.canon(start)
     raw, path = raw + shift, path + shift
