@@ -1,7 +1,48 @@
 """dhkin_envs: Gymnasium environments on dhkin robots (reaching, grinding).
 
-The environments, the torch-batched vector env and the Stable-Baselines3 adapter arrive with
-their own issue; this package is the layer's skeleton, importing only dhkin and gymnasium.
+Importing the package registers the environments in the ``dhkin`` namespace::
+
+    import gymnasium as gym
+    import dhkin_envs
+
+    env = gym.make("dhkin/PlanarReach-v0")
+
+Each env is a view (:class:`TaskEnv`) of one batched task definition in :mod:`dhkin_envs.tasks`.
 """
 
-__all__: list[str] = []
+from __future__ import annotations
+
+from gymnasium.envs.registration import register, registry
+
+from . import tasks as tasks
+from ._single import TaskEnv as TaskEnv
+from .reach import PlanarReachEnv as PlanarReachEnv
+from .reach import PlanarReachGoalEnv as PlanarReachGoalEnv
+from .reach import PumaReachEnv as PumaReachEnv
+from .reach import PumaReachGoalEnv as PumaReachGoalEnv
+
+__all__ = [
+    "ENV_IDS",
+    "PlanarReachEnv",
+    "PlanarReachGoalEnv",
+    "PumaReachEnv",
+    "PumaReachGoalEnv",
+    "TaskEnv",
+    "tasks",
+]
+
+_ENVS: dict[str, tuple[str, int]] = {
+    # id: (entry point, max_episode_steps)
+    "dhkin/PlanarReach-v0": ("dhkin_envs.reach:PlanarReachEnv", 100),
+    "dhkin/PumaReach-v0": ("dhkin_envs.reach:PumaReachEnv", 200),
+    "dhkin/PlanarReachGoal-v0": ("dhkin_envs.reach:PlanarReachGoalEnv", 100),
+    "dhkin/PumaReachGoal-v0": ("dhkin_envs.reach:PumaReachGoalEnv", 200),
+    # "dhkin/Grind-v0": ("dhkin_envs.grind:GrindEnv", <steps>),  (added with the Grind env)
+}
+
+ENV_IDS: tuple[str, ...] = tuple(_ENVS)
+"""The registered ids."""
+
+for _id, (_entry, _steps) in _ENVS.items():
+    if _id not in registry:
+        register(id=_id, entry_point=_entry, max_episode_steps=_steps)

@@ -396,6 +396,11 @@ class DHRobot:
 
         return to_pk(self, dtype=dtype, device=device)
 
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        """Pickle the table, not the generated FK programs (rebuilt on load)."""
+        args = (self.links, self.convention, self.base, self.tool, self.name, dict(self.configs))
+        return (DHRobot, args)
+
     def __repr__(self) -> str:
         kinds = "".join("R" if r else "P" for r in self.revolute)
         return (
