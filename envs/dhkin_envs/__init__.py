@@ -16,6 +16,9 @@ from gymnasium.envs.registration import register, registry
 
 from . import tasks as tasks
 from ._single import TaskEnv as TaskEnv
+from .controllers import AnalyticIKController as AnalyticIKController
+from .controllers import Controller as Controller
+from .controllers import NumericIKController as NumericIKController
 from .reach import PlanarReachEnv as PlanarReachEnv
 from .reach import PlanarReachGoalEnv as PlanarReachGoalEnv
 from .reach import PumaReachEnv as PumaReachEnv
@@ -23,6 +26,9 @@ from .reach import PumaReachGoalEnv as PumaReachGoalEnv
 
 __all__ = [
     "ENV_IDS",
+    "AnalyticIKController",
+    "Controller",
+    "NumericIKController",
     "PlanarReachEnv",
     "PlanarReachGoalEnv",
     "PumaReachEnv",
