@@ -15,7 +15,13 @@ from scipy.spatial.transform import Rotation
 import dhkin
 import dhkin_envs
 from dhkin_envs._xp import NUMPY, TorchNamespace
-from dhkin_envs.tasks import ReachGoalTask, ReachTask, integrate_joints, rotation_error
+from dhkin_envs.tasks import (
+    ReachGoalTask,
+    ReachTask,
+    integrate_joints,
+    rotation_error,
+    rotation_matrix,
+)
 
 
 def rngs(*seeds: int) -> list[np.random.Generator]:
@@ -119,13 +125,19 @@ def test_rotation_error_matches_scipy() -> None:
     ma, mb = Ra.as_matrix(), Rb.as_matrix()
     a6 = np.concatenate([ma[:, :, 0], ma[:, :, 1]], -1)
     b6 = np.concatenate([mb[:, :, 0], mb[:, :, 1]], -1)
-    np.testing.assert_allclose(
-        rotation_error(NUMPY, a6, b6), (Ra.inv() * Rb).magnitude(), atol=1e-9
-    )
-    np.testing.assert_allclose(rotation_error(NUMPY, a6, a6), 0.0, atol=1e-7)
+    expect = (Ra.inv() * Rb).magnitude()
+    np.testing.assert_allclose(rotation_error(NUMPY, ma, mb), expect, atol=1e-9)
+    np.testing.assert_allclose(rotation_matrix(NUMPY, a6), ma, atol=1e-12)
+    task = ReachTask("puma560", planar=False, orientation=True)
+    goal_a = np.concatenate([np.zeros((64, 3)), a6], -1)
+    goal_b = np.concatenate([np.ones((64, 3)), b6], -1)
+    pos, rot = task.errors(NUMPY, goal_a, goal_b)
+    np.testing.assert_allclose(rot, expect, atol=1e-9)
+    np.testing.assert_allclose(pos, np.sqrt(3.0), atol=1e-12)
+    np.testing.assert_allclose(rotation_error(NUMPY, ma, ma), 0.0, atol=1e-7)
     t = TorchNamespace(torch.float64)
-    x = torch.from_numpy(a6).requires_grad_()
-    err = rotation_error(t, x, torch.from_numpy(a6))  # at the zero angle
+    x = torch.from_numpy(ma).requires_grad_()
+    err = rotation_error(t, x, torch.from_numpy(ma))  # at the zero angle
     err.sum().backward()
     assert torch.isfinite(x.grad).all()
 

@@ -29,6 +29,7 @@ __all__ = ["NUMPY", "Array", "ArrayNamespace", "NumpyNamespace", "TorchNamespace
 Array: TypeAlias = Any
 """An ``np.ndarray`` (:data:`NUMPY`) or a ``torch.Tensor`` (:class:`TorchNamespace`)."""
 
+_YZX, _ZXY = np.array([1, 2, 0]), np.array([2, 0, 1])
 _add = np.add.reduce  # ufunc reductions skip np.sum's dispatch (~2 µs at this size)
 
 
@@ -130,6 +131,14 @@ class ArrayNamespace:
         """Cross product of (..., 3) vectors."""
         raise NotImplementedError
 
+    def matmul(self, a: Array, b: Array) -> Array:
+        """Matrix product over the last two axes (batched, broadcast)."""
+        raise NotImplementedError
+
+    def mT(self, x: Array) -> Array:
+        """The last two axes swapped (a view where the namespace allows)."""
+        raise NotImplementedError
+
     # -- kinematics (dhkin) ---------------------------------------------------------------
     def fk(self, robot: DHRobot, q: Array) -> Array:
         """Tool poses ``robot.fk(q)``: q (B, n) -> (B, 4, 4)."""
@@ -205,9 +214,13 @@ class NumpyNamespace(ArrayNamespace):
         return np.sqrt(_add(x * x, axis=axis))
 
     def cross(self, a: Array, b: Array) -> Array:
-        a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-        b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-        return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+        # 5 operations on whole arrays; np.cross costs ~10 µs at this size
+        return a[..., _YZX] * b[..., _ZXY] - a[..., _ZXY] * b[..., _YZX]
+
+    matmul = staticmethod(np.matmul)  # type: ignore[assignment]
+
+    def mT(self, x: Array) -> Array:
+        return np.swapaxes(x, -1, -2)
 
     def fk(self, robot: DHRobot, q: Array) -> Array:
         T = _on_floats(robot, "fk", q, (1, 4, 4))
@@ -310,6 +323,11 @@ class TorchNamespace(ArrayNamespace):
 
     def cross(self, a: Array, b: Array) -> Array:
         return torch.linalg.cross(a, b, dim=-1)
+
+    matmul = staticmethod(torch.matmul)  # type: ignore[assignment]
+
+    def mT(self, x: Array) -> Array:
+        return x.transpose(-1, -2)
 
     def fk(self, robot: DHRobot, q: Array) -> Array:
         return robot.fk(q, check=False)

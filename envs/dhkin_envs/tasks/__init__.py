@@ -18,6 +18,7 @@ from .reach import ReachGoalTask as ReachGoalTask
 from .reach import ReachState as ReachState
 from .reach import ReachTask as ReachTask
 from .reach import rotation_error as rotation_error
+from .reach import rotation_matrix as rotation_matrix
 
 __all__ = [
     "RANDOMIZABLE",
@@ -32,5 +33,6 @@ __all__ = [
     "integrate_joints",
     "resolve_robot",
     "rotation_error",
+    "rotation_matrix",
     "validate_action",
 ]

@@ -23,35 +23,49 @@ from dhkin.errors import InputValueError
 from .._xp import Array, ArrayNamespace
 from ._base import RobotLike, State, Task, Transition, _positive
 
-__all__ = ["ReachGoalTask", "ReachState", "ReachTask", "RewardType", "rotation_error"]
+__all__ = [
+    "ReachGoalTask",
+    "ReachState",
+    "ReachTask",
+    "RewardType",
+    "rotation_error",
+    "rotation_matrix",
+]
 
 RewardType = Literal["sparse", "dense"]
 
 _MAX_REDRAWS = 1000
 
 
-def rotation_error(xp: ArrayNamespace, a6: Array, d6: Array) -> Array:
-    """Geodesic angle between rotations given by their first two columns, rad.
+def rotation_matrix(xp: ArrayNamespace, r6: Array) -> Array:
+    """Rotation matrices (..., 3, 3) from their first two columns ``(R00, R10, R20, R01, R11,
+    R21)`` (..., 6); the third is their cross product (no re-orthonormalisation).
+    """
+    c1, c2 = r6[..., 0:3], r6[..., 3:6]
+    return xp.stack([c1, c2, xp.cross(c1, c2)], -1)
 
-    With columns ``a_i`` and ``d_i`` (the third being ``c1 x c2``), ``cos θ = (Σ a_i·d_i − 1)/2``
-    and ``sin θ = |Σ a_i × d_i| / 2``; ``θ = atan2(sin θ, cos θ)`` is the angle of ``Raᵀ Rd``,
-    accurate and with finite gradients at 0 and π (unlike ``arccos``).
+
+def rotation_error(xp: ArrayNamespace, Ra: Array, Rd: Array) -> Array:
+    """Geodesic angle between rotation matrices, rad (the angle of ``Raᵀ Rd``).
+
+    With ``M = Raᵀ Rd``, ``cos θ = (tr M − 1) / 2`` and ``sin θ = |vee(M − Mᵀ)| / 2``;
+    ``θ = atan2(sin θ, cos θ)`` is accurate everywhere and has finite gradients at 0 and π
+    (unlike ``arccos``).
 
     Args:
         xp: Array namespace.
-        a6: (..., 6) columns ``(R00, R10, R20, R01, R11, R21)``.
-        d6: (..., 6) the same for the other rotation.
+        Ra: (..., 3, 3) rotations.
+        Rd: (..., 3, 3) rotations.
 
     Returns:
         (...) angles in [0, π].
     """
-    a1, a2 = a6[..., 0:3], a6[..., 3:6]
-    d1, d2 = d6[..., 0:3], d6[..., 3:6]
-    a3, d3 = xp.cross(a1, a2), xp.cross(d1, d2)
-    dots = a1 * d1 + a2 * d2 + a3 * d3
-    c = (xp.sum(dots, -1) - 1.0) * 0.5
-    s = xp.norm(xp.cross(a1, d1) + xp.cross(a2, d2) + xp.cross(a3, d3), -1) * 0.5
-    return xp.arctan2(s, c)
+    M = xp.matmul(xp.mT(Ra), Rd)
+    c = (M[..., 0, 0] + M[..., 1, 1] + M[..., 2, 2] - 1.0) * 0.5
+    v = xp.stack(
+        [M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0], M[..., 1, 0] - M[..., 0, 1]], -1
+    )
+    return xp.arctan2(xp.norm(v, -1) * 0.5, c)
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,10 +75,14 @@ class ReachState(State):
     Attributes:
         goal: Goals, (B, g) (the module's goal layout).
         achieved: The tool's current goal vector, (B, g).
+        goal_rot: With orientation, the goal rotations (B, 3, 3), else None.
+        tool_rot: With orientation, the tool rotations (B, 3, 3), else None.
     """
 
     goal: Array
     achieved: Array
+    goal_rot: Array | None = None
+    tool_rot: Array | None = None
 
 
 class ReachTask(Task):
@@ -158,17 +176,25 @@ class ReachTask(Task):
         return xp.concat([pos, T[:, :3, 0], T[:, :3, 1]], -1)
 
     def errors(
-        self, xp: ArrayNamespace, achieved: Array, goal: Array
+        self,
+        xp: ArrayNamespace,
+        achieved: Array,
+        goal: Array,
+        rotations: tuple[Array, Array] | None = None,
     ) -> tuple[Array, Array | None]:
         """``(pos_err, rot_err)`` of (..., g) goal vectors, each (...) (m, rad).
 
-        ``rot_err`` is None without orientation.
+        ``rot_err`` is None without orientation. ``rotations``, the achieved and the goal
+        rotation matrices (..., 3, 3) where the caller has them, saves rebuilding them from
+        the vectors' columns (:func:`rotation_matrix`).
         """
         m = self.m
         pos_err = xp.norm(goal[..., :m] - achieved[..., :m], -1)
         if not self.orientation:
             return pos_err, None
-        return pos_err, rotation_error(xp, achieved[..., m:], goal[..., m:])
+        if rotations is None:
+            rotations = (rotation_matrix(xp, achieved[..., m:]), rotation_matrix(xp, goal[..., m:]))
+        return pos_err, rotation_error(xp, *rotations)
 
     def success(self, pos_err: Array, rot_err: Array | None) -> Array:
         """Whether errors are within the tolerances (bool, same shape)."""
@@ -195,13 +221,22 @@ class ReachTask(Task):
         """
         fields = self.start(rngs, xp)
         robot = fields["robot"]
-        achieved = self.achieved_goal(xp, xp.fk(robot, fields["q"]))
+        T0 = xp.fk(robot, fields["q"])
+        achieved = self.achieved_goal(xp, T0)
         qg = np.stack([self.draw_joints(rng) for rng in rngs])
         for _ in range(_MAX_REDRAWS):
-            goal = self.achieved_goal(xp, xp.fk(robot, xp.asarray(qg)))
-            bad = np.flatnonzero(xp.to_numpy(self.success(*self.errors(xp, achieved, goal))))
+            Tg = xp.fk(robot, xp.asarray(qg))
+            goal = self.achieved_goal(xp, Tg)
+            rot = (T0[:, :3, :3], Tg[:, :3, :3]) if self.orientation else None
+            bad = np.flatnonzero(xp.to_numpy(self.success(*self.errors(xp, achieved, goal, rot))))
             if bad.size == 0:
-                return ReachState(goal=goal, achieved=achieved, **fields)
+                return ReachState(
+                    goal=goal,
+                    achieved=achieved,
+                    goal_rot=rot[1] if rot else None,
+                    tool_rot=rot[0] if rot else None,
+                    **fields,
+                )
             for i in bad.tolist():
                 qg[i] = self.draw_joints(rngs[i])
         raise InputValueError(  # pragma: no cover - needs a tolerance covering the workspace
@@ -213,7 +248,9 @@ class ReachTask(Task):
         assert isinstance(state, ReachState)
         xp = state.xp
         q, qd = self.move(state, action)
-        achieved = self.achieved_goal(xp, xp.fk(state.robot, q))
+        T = xp.fk(state.robot, q)
+        achieved = self.achieved_goal(xp, T)
+        rot = (T[:, :3, :3], state.goal_rot) if self.orientation else None
         new = ReachState(
             xp=xp,
             robot=state.robot,
@@ -223,8 +260,10 @@ class ReachTask(Task):
             action=action,
             goal=state.goal,
             achieved=achieved,
+            goal_rot=state.goal_rot,
+            tool_rot=rot[0] if rot else None,
         )
-        pos_err, rot_err = self.errors(xp, achieved, state.goal)
+        pos_err, rot_err = self.errors(xp, achieved, state.goal, rot)
         ok = self.success(pos_err, rot_err)
         info = {"is_success": ok, "pos_err": pos_err}
         if rot_err is not None:
@@ -260,10 +299,7 @@ class ReachTask(Task):
         assert isinstance(state, ReachState)
         out = super().scene(state, index)
         goal = state.xp.to_numpy(state.goal)[index]
-        rot = None
-        if self.orientation:
-            c1, c2 = goal[self.m : self.m + 3], goal[self.m + 3 :]
-            rot = np.stack([c1, c2, np.cross(c1, c2)], axis=-1)
+        rot = None if state.goal_rot is None else state.xp.to_numpy(state.goal_rot)[index]
         out.update(
             planar=self.planar,
             goal=goal[: self.m],
