@@ -1,5 +1,14 @@
 """Input validation shared by the public functions.
 
+Dtypes. Every public function of dhkin accepts and computes in **float32 and float64 only**
+(:data:`FLOAT_DTYPES`). Tensors and NumPy arrays of any other dtype (float16, bfloat16,
+integer, bool, complex) raise :class:`~dhkin.errors.InputDTypeError` with one message,
+``"<name>: expected float32 or float64 (float16 and bfloat16 are not supported: cast with
+.float()), got <dtype>"`` (:func:`check_float_dtype`). Half precision puts FK off by
+millimetres and leaves IK short of its tolerances, so it is refused rather than computed
+silently in another dtype. Python numbers and sequences are not tensors yet: they become the
+dtype of the other inputs, or the default dtype. Outputs follow the dtype of the inputs.
+
 Value checks (NaN, Inf) are skipped under ``torch.compile`` and when ``check=False``; under
 torch.func transforms they check the values underneath the transform's wrapping.
 """
@@ -14,6 +23,32 @@ import torch
 from torch.autograd import forward_ad
 
 from .errors import InputDTypeError, InputShapeError, InputValueError
+
+FLOAT_DTYPES: tuple[torch.dtype, ...] = (torch.float32, torch.float64)
+"""The dtypes every public function accepts and computes in."""
+
+
+def dtype_message(name: str, dtype: object) -> str:
+    """The one message for an unsupported dtype (see the module docstring)."""
+    return (
+        f"{name}: expected float32 or float64 (float16 and bfloat16 are not supported: cast "
+        f"with .float()), got {dtype}"
+    )
+
+
+def check_float_dtype(dtype: torch.dtype, name: str) -> torch.dtype:
+    """Return ``dtype`` if it is float32 or float64, else raise :class:`InputDTypeError`.
+
+    Args:
+        dtype: The dtype of an input, or a ``dtype=`` argument.
+        name: Argument name used in the error message.
+
+    Returns:
+        ``dtype``.
+    """
+    if dtype not in FLOAT_DTYPES:
+        raise InputDTypeError(dtype_message(name, dtype))
+    return dtype
 
 
 def is_compiling() -> bool:
@@ -60,7 +95,10 @@ def unwrapped(t: torch.Tensor) -> torch.Tensor:
 def as_float_tensor(
     x: object, name: str, *, like: torch.Tensor | None = None, check: bool = True
 ) -> torch.Tensor:
-    """Convert ``x`` to a floating tensor, raising a named error for integer or bool input.
+    """Convert ``x`` to a float32 or float64 tensor (the dtype rule of the module docstring).
+
+    Tensors keep their dtype, which must be float32 or float64, as must that of NumPy arrays.
+    Python numbers and sequences become ``like``'s dtype and device, or the default dtype.
 
     Args:
         x: Array-like input.
@@ -69,15 +107,16 @@ def as_float_tensor(
         check: Whether to check for NaN and Inf.
 
     Returns:
-        A floating-point tensor.
+        A float32 or float64 tensor.
+
+    Raises:
+        InputDTypeError: Any other dtype (float16, bfloat16, integer, bool, complex).
     """
     if isinstance(x, torch.Tensor):
         t = x
     else:
-        if isinstance(x, np.ndarray) and x.dtype.kind != "f":
-            raise InputDTypeError(
-                f"{name}: expected a floating-point array (float32 or float64), got {x.dtype}"
-            )
+        if isinstance(x, np.ndarray) and x.dtype not in (np.float32, np.float64):
+            raise InputDTypeError(dtype_message(name, x.dtype))
         try:
             if like is not None:  # straight to like's dtype: no detour through float32
                 t = torch.as_tensor(x, dtype=like.dtype, device=like.device)
@@ -89,10 +128,7 @@ def as_float_tensor(
             ) from exc
         if not t.is_floating_point():
             t = t.to(torch.get_default_dtype())
-    if not t.is_floating_point():
-        raise InputDTypeError(
-            f"{name}: expected a floating-point tensor (float32 or float64), got {t.dtype}"
-        )
+    check_float_dtype(t.dtype, name)
     if check:
         check_finite(t, name)
     return t
@@ -127,8 +163,7 @@ def check_last_dims(t: torch.Tensor, name: str, dims: tuple[int, ...], what: str
 def rigid_tolerance(dtype: torch.dtype) -> float:
     """Entry-wise tolerance on ``R^T R - I`` and the bottom row for :func:`check_rigid`.
 
-    1e-6 for float64, 1e-4 for float32 and lower precisions (a float32 FK output is
-    orthonormal to about 1e-6).
+    1e-6 for float64, 1e-4 for float32 (a float32 FK output is orthonormal to about 1e-6).
     """
     return 1e-6 if dtype == torch.float64 else 1e-4
 
@@ -152,15 +187,24 @@ def check_rigid(
     """
     if is_compiling() or t.numel() == 0:
         return
-    v = unwrapped(t).double()
+    # entries as contiguous rows (16, N): elementwise kernels, ~10x cheaper than batched
+    # 3x3 matmul and det on a large batch of goals
+    e = unwrapped(t).double().reshape(-1, 16).t().contiguous()
     tol = rigid_tolerance(t.dtype)
-    bottom = torch.tensor([0.0, 0.0, 0.0, 1.0], dtype=torch.float64, device=v.device)
-    if bool(((v[..., 3, :] - bottom).abs() > tol).any()):
+    bottom = torch.tensor([[0.0], [0.0], [0.0], [1.0]], dtype=torch.float64, device=e.device)
+    if bool(((e[12:] - bottom).abs() > tol).any()):
         raise error(f"{name}: expected a homogeneous transform with last row [0, 0, 0, 1]")
-    R = v[..., :3, :3]
-    eye = torch.eye(3, dtype=torch.float64, device=v.device)
-    orth = ((R.transpose(-1, -2) @ R - eye).abs() <= tol).all()
-    if not (bool(orth) and bool((torch.linalg.det(R) > 0).all())):
+    c = (e[0:12:4], e[1:12:4], e[2:12:4])  # the rotation's columns, (3, N) each
+
+    def dot(i: int, j: int) -> torch.Tensor:
+        return (c[i] * c[j]).sum(0)
+
+    # R^T R - I entrywise, and det R = c0 . (c1 x c2)
+    gram = torch.stack(
+        [dot(0, 0) - 1.0, dot(1, 1) - 1.0, dot(2, 2) - 1.0, dot(0, 1), dot(0, 2), dot(1, 2)]
+    )
+    det = (c[0] * torch.linalg.cross(c[1], c[2], dim=0)).sum(0)
+    if not (bool((gram.abs() <= tol).all()) and bool((det > 0).all())):
         raise error(
             f"{name}: expected a rotation (orthonormal, det +1, to {tol:g} per entry) "
             "in the top-left 3x3"
