@@ -25,7 +25,9 @@ class TaskEnv(gym.Env):
 
     Args:
         task: The task.
-        render_mode: None, or ``"rgb_array"`` (frames from :func:`dhkin_envs.render.render_frame`).
+        render_mode: None, or ``"rgb_array"``: :meth:`render` draws the task's
+            :meth:`~dhkin_envs.tasks.Task.render_scene` (with the episode's tool path) with
+            :func:`dhkin_envs.render.render_frame`.
 
     Attributes:
         task: The task (its tolerances may be changed between episodes, e.g. by evaluation).
@@ -45,6 +47,7 @@ class TaskEnv(gym.Env):
         self.observation_space = task.observation_space()
         self.action_space = task.action_space()
         self._state: State | None = None
+        self._trail: list[np.ndarray] = []  # tool points of the episode, kept when rendering
 
     # -- tolerance overrides for evaluation -------------------------------------------------
     @property
@@ -79,6 +82,8 @@ class TaskEnv(gym.Env):
         if options:
             raise InputValueError(f"options: this env takes none, got {sorted(options)}")
         self._state = self.task.reset([self.np_random], NUMPY)
+        if self.render_mode is not None:
+            self._trail = [self.task.tool_point(self._state)]
         return self._observation(self._state), {}
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
@@ -92,6 +97,8 @@ class TaskEnv(gym.Env):
         a = validate_action(NUMPY, action, 1, self.task.n, single=True)
         new, reward, terminated, info = self.task.transition(state, a)
         self._state = new
+        if self.render_mode is not None:
+            self._trail.append(self.task.tool_point(new))
         return (
             self._observation(new),
             float(reward[0]),
@@ -105,9 +112,10 @@ class TaskEnv(gym.Env):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
             return None
-        from .render import render_frame  # type: ignore[import-not-found,unused-ignore]
+        from .render import render_frame
 
-        return render_frame(self.task.scene(self.state))
+        trail = np.array(self._trail) if self._trail else None
+        return render_frame(self.task.render_scene(self.state, 0, trail))
 
     def _observation(self, state: State) -> Any:
         obs: Array | dict[str, Array] = self.task.observe(state)

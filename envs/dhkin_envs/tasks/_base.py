@@ -24,7 +24,9 @@ Writing a new task
 
    Use only ``xp`` operations on state arrays (no ``.item()``, no in-place writes, no NumPy
    on torch arrays), so the torch path stays batched and differentiable.
-3. Optionally extend :meth:`Task.scene` with what the renderer should draw.
+3. Optionally extend :meth:`Task.scene` with what the renderer should draw: keys named as
+   the fields of :class:`dhkin_envs.render.PlanarScene` / ``SpatialScene`` reach the scene
+   (see :meth:`Task.render_scene`).
 
 :meth:`Task.step` validates the action (shape, NaN/Inf, named errors) before
 :meth:`Task.transition` runs, so a bad action changes nothing.
@@ -33,11 +35,12 @@ Writing a new task
 from __future__ import annotations
 
 import abc
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from gymnasium import spaces
@@ -48,6 +51,9 @@ from dhkin.errors import InputShapeError, InputValueError
 
 from .._xp import Array, ArrayNamespace
 from ._dynamics import JointLimits, integrate_joints
+
+if TYPE_CHECKING:
+    from ..render import PlanarScene, SpatialScene
 
 __all__ = [
     "RANDOMIZABLE",
@@ -377,7 +383,13 @@ class Task(abc.ABC):
         - ``"frames"``: link frames of the episode's robot, (n + 1, 4, 4) (``fk_all``);
         - ``"tool"``: tool pose, (4, 4) (``fk``);
         - ``"radius"``: link collision radii, (n,) m;
-        - ``"qlim"``: joint limits, (n, 2).
+        - ``"qlim"``: joint limits, (n, 2);
+        - ``"planar"``: whether to draw the arm in its x-y plane (:meth:`is_planar`).
+
+        Keys named as the fields of :class:`dhkin_envs.render.PlanarScene` (planar) or
+        :class:`~dhkin_envs.render.SpatialScene` (spatial) are passed to it by
+        :meth:`render_scene` (``origins``, ``goal``, ``workpiece``, ``material``...), and
+        ``"tool_point"`` is its ``tool``; tasks add what they show that way.
         """
         xp = state.xp
         q = state.q
@@ -391,7 +403,56 @@ class Task(abc.ABC):
             "tool": tool,
             "radius": self.robot.radius.numpy().copy(),
             "qlim": self.robot.qlim.numpy().copy(),
+            "planar": self.is_planar(),
         }
+
+    def is_planar(self) -> bool:
+        """Whether the robot moves in its base's x-y plane (revolute, every alpha 0 or π)."""
+        alpha = self.robot.alpha.detach().cpu().numpy()
+        return all(self.robot.revolute) and bool(np.all(np.abs(np.sin(alpha)) < 1e-9))
+
+    def tool_point(self, state: State, index: int = 0) -> np.ndarray:
+        """The tool point of episode ``index`` (the origin of ``fk``), (3,) m, for trails."""
+        xp = state.xp
+        return xp.to_numpy(xp.fk(state.robot, state.q)[:, :3, 3])[index]
+
+    def render_scene(
+        self, state: State, index: int = 0, trail: np.ndarray | None = None
+    ) -> PlanarScene | SpatialScene:
+        """The :mod:`dhkin_envs.render` scene of episode ``index``, from :meth:`scene`.
+
+        Args:
+            state: The batch's state.
+            index: Episode to draw.
+            trail: (k, 3) tool points so far (oldest first), or None.
+
+        Returns:
+            A :class:`~dhkin_envs.render.PlanarScene` when ``scene()["planar"]``, else a
+            :class:`~dhkin_envs.render.SpatialScene`. Origins default to the frames'
+            origins, ``tool`` to ``"tool_point"`` or the tool pose's origin, ``goal_axes`` to
+            ``"goal_rotation"``, and the tool's axes are drawn where a goal has axes.
+        """
+        from ..render import PlanarScene, SpatialScene
+
+        data = self.scene(state, index)
+        planar = bool(data.get("planar", False))
+        cls = PlanarScene if planar else SpatialScene
+        dim = 2 if planar else 3
+        names = {f.name for f in dataclasses.fields(cls)}
+        kw: dict[str, Any] = {k: v for k, v in data.items() if k in names and v is not None}
+        kw.setdefault("origins", data["frames"][:, :dim, 3])
+        tool = data.get("tool_point")
+        kw["tool"] = np.asarray(data["tool"][:dim, 3] if tool is None else tool)[:dim]
+        if trail is not None and len(trail) > 0:
+            kw["trail"] = np.asarray(trail)[:, :dim]
+        if "goal" in kw:
+            kw["goal"] = np.asarray(kw["goal"])[:dim]
+        if planar:
+            kw.setdefault("extent", max(1.1, self.workspace_radius()))
+        elif data.get("goal_rotation") is not None:
+            kw.setdefault("goal_axes", data["goal_rotation"])
+            kw.setdefault("tool_axes", data["tool"][:3, :3])
+        return cls(**kw)
 
 
 def _positive(value: object, name: str) -> float:

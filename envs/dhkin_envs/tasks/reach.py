@@ -38,8 +38,10 @@ _MAX_REDRAWS = 1000
 
 
 def rotation_matrix(xp: ArrayNamespace, r6: Array) -> Array:
-    """Rotation matrices (..., 3, 3) from their first two columns ``(R00, R10, R20, R01, R11,
-    R21)`` (..., 6); the third is their cross product (no re-orthonormalisation).
+    """Rotation matrices (..., 3, 3) from their first two columns (..., 6).
+
+    The columns come as ``(R00, R10, R20, R01, R11, R21)``; the third is their cross product
+    (no re-orthonormalisation).
     """
     c1, c2 = r6[..., 0:3], r6[..., 3:6]
     return xp.stack([c1, c2, xp.cross(c1, c2)], -1)
