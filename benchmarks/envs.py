@@ -84,9 +84,8 @@ def main() -> None:
         print(peer_note)
     elif "dhkin/PlanarReach-v0" in per_step:
         r = paired_ratio(per_step[PEER], per_step["dhkin/PlanarReach-v0"])
-        print(
-            f"PlanarReach / {PEER} steps/s: {r:.2f} (target >= 0.5): {'met' if r >= 0.5 else 'MISSED'}"
-        )
+        verdict = "met" if r >= 0.5 else "MISSED"
+        print(f"PlanarReach / {PEER} steps/s: {r:.2f} (target >= 0.5): {verdict}")
 
 
 if __name__ == "__main__":
