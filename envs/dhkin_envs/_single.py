@@ -83,7 +83,7 @@ class TaskEnv(gym.Env):
             raise InputValueError(f"options: this env takes none, got {sorted(options)}")
         self._state = self.task.reset([self.np_random], NUMPY)
         if self.render_mode is not None:
-            self._trail = [self.task.tool_point(self._state)]
+            self._trail = [self.task.trail_point(self._state)]
         return self._observation(self._state), {}
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
@@ -98,7 +98,7 @@ class TaskEnv(gym.Env):
         new, reward, terminated, info = self.task.transition(state, a)
         self._state = new
         if self.render_mode is not None:
-            self._trail.append(self.task.tool_point(new))
+            self._trail.append(self.task.trail_point(new))
         return (
             self._observation(new),
             float(reward[0]),

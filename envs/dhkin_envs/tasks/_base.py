@@ -315,7 +315,11 @@ class Task(abc.ABC):
     def transition(self, state: State, action: Array) -> Transition:
         """The task's step on a validated (B, n) ``xp`` action in [-1, 1].
 
-        It must not mutate ``state``. Begin with :meth:`move` for the joints.
+        It must not mutate ``state``. Begin with :meth:`move` for the joints. Return a
+        :class:`Transition`: the new state (``action`` set to the action received), rewards
+        (B,) float, ``terminated`` (B,) bool, and infos whose every value is a (B,) ``xp``
+        array, holding at least ``"is_success"`` (bool); the single env hands each out as a
+        Python scalar, the vector env per copy.
         """
 
     @abc.abstractmethod
@@ -411,7 +415,7 @@ class Task(abc.ABC):
         alpha = self.robot.alpha.detach().cpu().numpy()
         return all(self.robot.revolute) and bool(np.all(np.abs(np.sin(alpha)) < 1e-9))
 
-    def tool_point(self, state: State, index: int = 0) -> np.ndarray:
+    def trail_point(self, state: State, index: int = 0) -> np.ndarray:
         """The tool point of episode ``index`` (the origin of ``fk``), (3,) m, for trails."""
         xp = state.xp
         return xp.to_numpy(xp.fk(state.robot, state.q)[:, :3, 3])[index]
