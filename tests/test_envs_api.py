@@ -188,8 +188,21 @@ def test_render_mode_metadata() -> None:
     assert "rgb_array" in env.metadata["render_modes"]
     if HAS_RENDER:
         env.reset(seed=0)
+        for _ in range(3):
+            env.step(env.action_space.sample())
         frame = env.render()
         assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8
+        task, state = env.unwrapped.task, env.unwrapped.state
+        scene = task.render_scene(state, 0, np.zeros((4, 3)))
+        u, v = scene.to_pixels(state.goal[0])
+        r, g, b = frame[int(v), int(u)].astype(int)
+        assert g > r + 40 and g > b + 40  # the goal is drawn (green) where it lies
+        assert scene.trail is not None and len(env.unwrapped._trail) == 4
+        puma = gym.make("dhkin/PumaReach-v0", orientation=True, render_mode="rgb_array")
+        puma.reset(seed=0)
+        scene = puma.unwrapped.task.render_scene(puma.unwrapped.state)
+        assert type(scene).__name__ == "SpatialScene" and scene.goal_axes is not None
+        assert puma.render().shape == (480, 480, 3)
 
 
 def test_robot_pickles() -> None:

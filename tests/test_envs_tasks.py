@@ -246,3 +246,27 @@ def test_torch_step_is_differentiable() -> None:
         total = total + r.sum()
     total.backward()
     assert a.grad is not None and torch.isfinite(a.grad).all() and a.grad.abs().sum() > 0
+
+
+def test_goal_task_on_torch_float32_rewards_its_observed_goals() -> None:
+    task = ReachGoalTask("puma560", planar=False, orientation=True, reward_type="dense")
+    xp = TorchNamespace(torch.float32)
+    s = task.reset(rngs(0, 1, 2, 3), xp)
+    s, r, _, _ = task.step(s, torch.full((4, 6), 0.3))
+    obs = task.observe(s)
+    assert obs["achieved_goal"].dtype == torch.float32 and r.dtype == torch.float32
+    again = task.goal_reward(xp, obs["achieved_goal"], obs["desired_goal"])
+    assert torch.equal(r, again)
+
+
+def test_compute_reward_through_sb3_env_method() -> None:
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    venv = DummyVecEnv([lambda: gym.make("dhkin/PlanarReachGoal-v0")])
+    obs = venv.reset()
+    ach = np.repeat(obs["achieved_goal"], 5, axis=0)
+    des = np.repeat(obs["desired_goal"], 5, axis=0)
+    out = venv.env_method("compute_reward", ach, des, [{}] * 5, indices=[0])
+    assert isinstance(out, list) and len(out) == 1
+    assert isinstance(out[0], np.ndarray) and out[0].shape == (5,)
+    assert np.all(out[0] == -1.0)  # a goal is never reached at the start
