@@ -14,7 +14,7 @@ from scipy.spatial.transform import Rotation
 
 import dhkin
 import dhkin_envs
-from dhkin_envs._xp import NUMPY, TorchNamespace
+from dhkin_envs._xp import NUMPY, TorchNamespace, _on_floats
 from dhkin_envs.tasks import (
     ReachGoalTask,
     ReachTask,
@@ -200,6 +200,8 @@ def test_numpy_float_path_equals_dhkin() -> None:
         assert np.array_equal(NUMPY.fk(robot, q), robot.fk(qt).numpy())
         assert np.array_equal(NUMPY.fk_all(robot, q), robot.fk_all(qt).numpy())
         assert np.array_equal(NUMPY.jacobian(robot, q), robot.jacobian(qt).numpy())
+        # the fast path is taken (dhkin's chain still offers its float programs)
+        assert _on_floats(robot, "fk", q, (1, 4, 4)) is not None
 
 
 def test_goal_reward_exact_and_vectorised() -> None:

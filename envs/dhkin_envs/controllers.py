@@ -71,6 +71,7 @@ class Controller:
 
     Attributes:
         task: The env's task (read for its constants and layout only).
+        observation_space: The single-episode observation space the controller reads.
         robot: The nominal robot model.
     """
 
@@ -82,6 +83,7 @@ class Controller:
                 f"env: expected a dhkin_envs env, got {type(env.unwrapped).__name__}"
             )
         self.task = task
+        self.observation_space = task.observation_space()
         self.robot: DHRobot = task.robot
         jl = task.joint_limits
         self.lower, self.upper = jl.lower, jl.upper
@@ -129,7 +131,7 @@ class Controller:
         raise NotImplementedError
 
     def _batched(self, observation: Any) -> tuple[Any, bool]:
-        space = self.task.observation_space()
+        space = self.observation_space
         if isinstance(observation, dict):
             obs = {k: np.asarray(v, dtype=np.float64) for k, v in observation.items()}
             single = obs["observation"].ndim == 1
