@@ -6,7 +6,8 @@ when an episode ends (the resets are part of the time, as in any rollout). The c
 timed in turn (``_timing.interleaved``), and each ratio is the median over repeats of the
 per-repeat ratio against Reacher, so the drift of a shared machine cancels.
 
-Target (issue 11): PlanarReach at least 0.5x Reacher's steps/s. PumaReach is reported.
+Target (issue 11): PlanarReach at least 0.5x Reacher's steps/s. PumaReach (and Grind, where
+registered) are reported.
 
 Run: ``.venv/bin/python benchmarks/envs.py`` (``--quick`` for fewer repeats). Reacher needs
 the ``bench`` extra (mujoco) and Gymnasium's MuJoCo dependencies; without them the table says
@@ -62,6 +63,8 @@ def main() -> None:
     contenders["dhkin/PumaReach-v0"] = stepper("dhkin/PumaReach-v0")
     contenders["dhkin/PumaReach-v0 orientation"] = stepper("dhkin/PumaReach-v0", orientation=True)
     contenders["dhkin/PlanarReachGoal-v0"] = stepper("dhkin/PlanarReachGoal-v0")
+    if "dhkin/Grind-v0" in gym.registry:  # registered with the Grind env
+        contenders["dhkin/Grind-v0"] = stepper("dhkin/Grind-v0")
     samples = interleaved(contenders, repeats, min_time=0.1)
     per_step = {k: [s / BLOCK for s in v] for k, v in samples.items()}
 
