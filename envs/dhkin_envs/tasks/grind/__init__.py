@@ -1,0 +1,1 @@
+"""The grinding task's pieces (workpiece, tool, material, collision), framework-independent."""
