@@ -14,15 +14,35 @@ from typing import Any
 import numpy as np
 import torch
 
-__all__ = ["Array", "gather_last", "namespace", "safe_div", "safe_sqrt"]
+__all__ = ["Array", "dot", "gather_last", "namespace", "safe_div", "safe_sqrt", "total"]
 
 Array = Any
 """A NumPy array or a torch tensor (the rules accept either, never a mix)."""
 
 
 def namespace(*arrays: Array) -> Any:
-    """The array module of the arguments: :mod:`torch` if any is a tensor, else :mod:`numpy`."""
-    return torch if any(isinstance(a, torch.Tensor) for a in arrays) else np
+    """The array module of the arguments: :mod:`torch` if any is a tensor, else :mod:`numpy`.
+
+    The rules never mix the two, so the first argument that is an array decides.
+    """
+    for a in arrays:
+        if isinstance(a, np.ndarray):
+            return np
+        if isinstance(a, torch.Tensor):
+            return torch
+    return np
+
+
+def dot(a: Array, b: Array) -> Array:
+    """Dot products of planar vectors (..., 2) -> (...) (no reduction call: fast at batch 1)."""
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
+
+
+def total(x: Array) -> Array:
+    """Sum over the last axis."""
+    if isinstance(x, np.ndarray):
+        return np.add.reduce(x, axis=-1)
+    return x.sum(-1)
 
 
 def safe_sqrt(x: Array) -> Array:
@@ -40,7 +60,7 @@ def safe_div(num: Array, den: Array) -> Array:
 
 
 def gather_last(a: Array, index: Array) -> Array:
-    """``a[..., index]`` along the last axis with a batched integer index (..., K)."""
+    """``a[b, index[b, k]]`` for a (B, C) array and a (B, K) integer index."""
     if isinstance(a, torch.Tensor):
-        return torch.take_along_dim(a, index, dim=-1)
-    return np.take_along_axis(a, index, axis=-1)
+        return torch.gather(a, -1, index)
+    return a[np.arange(a.shape[0])[:, None], index]

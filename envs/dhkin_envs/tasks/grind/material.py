@@ -26,8 +26,9 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+import torch
 
-from ._array import Array, gather_last, namespace, safe_sqrt
+from ._array import Array, dot, gather_last, namespace, safe_sqrt, total
 from .profile import Profile, frame_at
 
 __all__ = [
@@ -109,8 +110,8 @@ def cut(heights: Array, cells: Cells, centre: Array, radius: float) -> Array:
     """
     xp = namespace(heights, centre)
     d = centre[:, None, :] - cells.point
-    a = (d * cells.tangent).sum(-1)
-    b = (d * cells.normal).sum(-1)
+    a = dot(d, cells.tangent)
+    b = dot(d, cells.normal)
     room = radius * radius - a * a
     edge = b - safe_sqrt(room)
     under = (room > 0.0) & cells.mask
@@ -123,12 +124,12 @@ def layer_area(heights: Array, cells: Cells) -> Array:
     h = xp.clip(heights, 0.0, LAYER)
     k = cells.curvature[:, None]
     area = (h + 0.5 * k * h * h) * cells.width[:, None]
-    return xp.where(cells.mask, area, 0.0 * area).sum(-1)
+    return total(xp.where(cells.mask, area, 0.0 * area))
 
 
 def full_area(cells: Cells) -> Array:
     """Area of the untouched layer, (B,) m²: ``L (T + k T² / 2)``."""
-    count = cells.mask.sum(-1)
+    count = total(cells.mask)
     return count * cells.width * (LAYER + 0.5 * cells.curvature * LAYER * LAYER)
 
 
@@ -155,13 +156,11 @@ def sample_heights(
         Heights (B, K) m; 0 outside [0, L] (no material beyond A and B).
     """
     xp = namespace(heights, u)
-    offs = xp.asarray([(j + 1) * spacing for j in range(count)], dtype=heights.dtype)
-    if xp is not np:
-        offs = offs.to(heights.device)
-    us = u[:, None] + offs[None, :]
+    offs = (np.arange(count) + 1.0) * spacing
+    us = u[:, None] + (offs if xp is np else torch.from_numpy(offs).to(u))[None, :]
     inside = (us >= 0.0) & (us <= length[:, None])
     x = us / cells.width[:, None] - 0.5
-    ncell = cells.mask.sum(-1)[:, None]
+    ncell = total(cells.mask)[:, None]
     top = ncell - 1
     x = xp.clip(x, 0.0 * x, top + 0.0 * x)
     i0 = xp.floor(x)

@@ -27,7 +27,7 @@ import torch
 
 from dhkin.planning import HalfSpace, Obstacle, Sphere
 
-from ._array import Array, namespace, safe_sqrt
+from ._array import Array, dot, namespace, safe_sqrt
 
 __all__ = [
     "Profile",
@@ -114,10 +114,10 @@ def project(prof: Profile, c: Array) -> Array:
     """
     xp = namespace(c, prof.start)
     d = c - prof.start
-    line_u = (d * prof.tangent).sum(-1)
+    line_u = dot(d, prof.tangent)
     o, radius = arc_centre(prof)
     e = c - o
-    ang = xp.atan2((e * prof.tangent).sum(-1), (e * prof.normal).sum(-1))
+    ang = xp.atan2(dot(e, prof.tangent), dot(e, prof.normal))
     return xp.where(prof.curvature > 0.0, radius * ang, line_u)
 
 
@@ -132,10 +132,10 @@ def signed_distance(prof: Profile, c: Array) -> Array:
         ``(c - A) . n_A`` for a line (half-space), ``|c - O| - radius`` for an arc (disc).
     """
     xp = namespace(c, prof.start)
-    line_d = ((c - prof.start) * prof.normal).sum(-1)
+    line_d = dot(c - prof.start, prof.normal)
     o, radius = arc_centre(prof)
     e = c - o
-    return xp.where(prof.curvature > 0.0, safe_sqrt((e * e).sum(-1)) - radius, line_d)
+    return xp.where(prof.curvature > 0.0, safe_sqrt(dot(e, e)) - radius, line_d)
 
 
 def obstacle(prof: Profile, index: int = 0) -> Obstacle:
@@ -183,14 +183,14 @@ def from_ends(a: Array, b: Array, normal_a: Array, normal_b: Array, curvature: A
     """
     xp = namespace(a, b, normal_a)
     chord = b - a
-    chord_len = safe_sqrt((chord * chord).sum(-1))
+    chord_len = safe_sqrt(dot(chord, chord))
     line_t = chord / xp.where(chord_len > 0.0, chord_len, 1.0)[:, None]
     cross = normal_a[:, 0] * normal_b[:, 1] - normal_a[:, 1] * normal_b[:, 0]
-    dot = (normal_a * normal_b).sum(-1)
+    cos = dot(normal_a, normal_b)
     sign = xp.where(cross >= 0.0, 1.0 + 0.0 * cross, -1.0 + 0.0 * cross)
     perp = xp.stack((-normal_a[:, 1], normal_a[:, 0]), -1)
     arc = curvature > 0.0
-    angle = xp.atan2(xp.abs(cross), dot)
+    angle = xp.atan2(xp.abs(cross), cos)
     tangent = xp.where(arc[:, None], sign[:, None] * perp, line_t)
     length = xp.where(arc, angle / xp.where(arc, curvature, 1.0), chord_len)
     return Profile(a, tangent, normal_a, curvature, length)
