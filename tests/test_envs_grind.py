@@ -211,13 +211,21 @@ def test_infos_and_reward_terms():
     env = GrindEnv(speed_weight=0.0, smoothness_weight=0.0, removal_weight=2.0)
     env.reset(seed=0)
     _, r, _, _, info = env.step(np.zeros(2, np.float32))  # at rest: speed error is v*
-    for key in ("is_success", "pos_err", "path_rms", "speed_rms", "removed_fraction",
-                "max_gouge", "collisions"):
+    for key in (
+        "is_success",
+        "pos_err",
+        "path_rms",
+        "speed_rms",
+        "removed_fraction",
+        "max_gouge",
+        "collisions",
+    ):
         assert key in info
     assert info["reward_speed"] == pytest.approx(-1.0)
     assert info["reward_removal"] == 0.0  # nothing new under a disc at rest
-    assert r == pytest.approx(2.0 * info["reward_removal"] + info["reward_gouge"]
-                              + 10.0 * info["reward_collision"])
+    assert r == pytest.approx(
+        2.0 * info["reward_removal"] + info["reward_gouge"] + 10.0 * info["reward_collision"]
+    )
     v = env.state.target_speed[0]
     assert info["speed_rms"] == pytest.approx(v)
     assert not info["is_success"]
@@ -230,9 +238,12 @@ def test_pushing_into_the_workpiece_gouges_then_collides():
     info, term = {}, False
     for _ in range(100):
         s = env.state
-        qd = dhkin.resolved_rate(robot, torch.from_numpy(s.q[0]),
-                                 torch.tensor([*(-0.05 * s.normal[0]), 0.0], dtype=torch.float64),
-                                 which="position")
+        qd = dhkin.resolved_rate(
+            robot,
+            torch.from_numpy(s.q[0]),
+            torch.tensor([*(-0.05 * s.normal[0]), 0.0], dtype=torch.float64),
+            which="position",
+        )
         _, _, term, _, info = env.step((qd.numpy() / 3.0).astype(np.float32))
         if term:
             break
@@ -309,9 +320,11 @@ def test_torch_path_equals_numpy_and_is_differentiable():
         sn, rn, tn, infn = task.step(sn, a)
         st, rt, tt, inft = task.step(st, torch.from_numpy(a))
         np.testing.assert_allclose(rt.numpy(), rn, atol=1e-12)
+        np.testing.assert_array_equal(tt.numpy(), tn)
         np.testing.assert_allclose(task.observe(st).numpy(), task.observe(sn), atol=1e-12)
         for k in infn:
             np.testing.assert_allclose(inft[k].numpy(), infn[k], atol=1e-12)
+
     # gradients of the differentiable terms with respect to the action, against finite
     # differences (float64)
     def terms(act):
@@ -329,9 +342,13 @@ def test_profile_of_the_observation_is_the_workpiece():
     for seed in range(4):
         obs, _ = env.reset(seed=seed)
         o = obs.astype(np.float64)[None]
-        prof = profile.from_ends(o[:, OBS_LAYOUT["a"]], o[:, OBS_LAYOUT["b"]],
-                                 o[:, OBS_LAYOUT["normal_a"]], o[:, OBS_LAYOUT["normal_b"]],
-                                 o[:, OBS_LAYOUT["curvature"]][:, 0])
+        prof = profile.from_ends(
+            o[:, OBS_LAYOUT["a"]],
+            o[:, OBS_LAYOUT["b"]],
+            o[:, OBS_LAYOUT["normal_a"]],
+            o[:, OBS_LAYOUT["normal_b"]],
+            o[:, OBS_LAYOUT["curvature"]][:, 0],
+        )
         s = env.state
         np.testing.assert_allclose(prof.length, s.length, atol=1e-5)
         np.testing.assert_allclose(prof.tangent, s.tangent, atol=1e-5)

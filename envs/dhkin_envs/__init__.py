@@ -16,6 +16,8 @@ from gymnasium.envs.registration import register, registry
 
 from . import tasks as tasks
 from ._single import TaskEnv as TaskEnv
+from .controllers_grind import ResolvedRateController as ResolvedRateController
+from .grind import GrindEnv as GrindEnv
 from .reach import PlanarReachEnv as PlanarReachEnv
 from .reach import PlanarReachGoalEnv as PlanarReachGoalEnv
 from .reach import PumaReachEnv as PumaReachEnv
@@ -23,10 +25,12 @@ from .reach import PumaReachGoalEnv as PumaReachGoalEnv
 
 __all__ = [
     "ENV_IDS",
+    "GrindEnv",
     "PlanarReachEnv",
     "PlanarReachGoalEnv",
     "PumaReachEnv",
     "PumaReachGoalEnv",
+    "ResolvedRateController",
     "TaskEnv",
     "tasks",
 ]
@@ -37,7 +41,7 @@ _ENVS: dict[str, tuple[str, int]] = {
     "dhkin/PumaReach-v0": ("dhkin_envs.reach:PumaReachEnv", 200),
     "dhkin/PlanarReachGoal-v0": ("dhkin_envs.reach:PlanarReachGoalEnv", 100),
     "dhkin/PumaReachGoal-v0": ("dhkin_envs.reach:PumaReachGoalEnv", 200),
-    # "dhkin/Grind-v0": ("dhkin_envs.grind:GrindEnv", <steps>),  (added with the Grind env)
+    "dhkin/Grind-v0": ("dhkin_envs.grind:GrindEnv", 750),  # 0.2 m at 0.02 m/s + 50%, dt 0.02
 }
 
 ENV_IDS: tuple[str, ...] = tuple(_ENVS)

@@ -1,5 +1,8 @@
-"""The grinding env ``dhkin/Grind-v0``: a :class:`~dhkin_envs.TaskEnv` over
-:class:`~dhkin_envs.tasks.grind.GrindTask`."""
+"""The grinding env ``dhkin/Grind-v0``.
+
+A :class:`~dhkin_envs.TaskEnv` over :class:`~dhkin_envs.tasks.grind.GrindTask`; the class only
+sets the task, its arguments and the documentation.
+"""
 
 from __future__ import annotations
 

@@ -14,6 +14,8 @@ from ._base import resolve_robot as resolve_robot
 from ._base import validate_action as validate_action
 from ._dynamics import JointLimits as JointLimits
 from ._dynamics import integrate_joints as integrate_joints
+from .grind import GrindState as GrindState
+from .grind import GrindTask as GrindTask
 from .reach import ReachGoalTask as ReachGoalTask
 from .reach import ReachState as ReachState
 from .reach import ReachTask as ReachTask
@@ -21,6 +23,8 @@ from .reach import rotation_error as rotation_error
 
 __all__ = [
     "RANDOMIZABLE",
+    "GrindState",
+    "GrindTask",
     "JointLimits",
     "ReachGoalTask",
     "ReachState",

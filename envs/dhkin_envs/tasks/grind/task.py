@@ -17,7 +17,6 @@ pulls a lifted tool down). The collision term, the termination, success and the 
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -223,7 +222,7 @@ class GrindTask(Task):
         lo, hi = np.empty(OBS_DIM), np.empty(OBS_DIM)
         reach = float(self.robot.a.abs().sum()) + SHANK_LENGTH
         jl = self.joint_limits
-        bounds = {
+        bounds: dict[str, tuple[Any, Any]] = {
             "q": (jl.lower, jl.upper),
             "action": (-1.0, 1.0),
             "tool": (-reach, reach),
