@@ -72,15 +72,6 @@ def _rollout_batched(seeds, shift=0.0, task=None):
     return final, length
 
 
-@pytest.fixture
-def one_thread():
-    """Batched 2x2 solves are ~10x slower with intra-op threads on a shared machine."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
-
-
 # ------------------------------------------------------------------------- registration
 
 
@@ -286,7 +277,7 @@ def test_batched_episodes_equal_single_envs():
         np.testing.assert_allclose(reward, [o[1] for o in outs], rtol=1e-12, atol=1e-12)
 
 
-def test_cutting_too_deep_gouges_and_too_shallow_leaves_material(one_thread):
+def test_cutting_too_deep_gouges_and_too_shallow_leaves_material():
     seeds = [0, 2]
     deep, _ = _rollout_batched(seeds, shift=-0.001)  # the disc 1 mm below the profile
     assert np.allclose(deep["max_gouge"], 0.001, atol=1e-4)
@@ -297,7 +288,7 @@ def test_cutting_too_deep_gouges_and_too_shallow_leaves_material(one_thread):
 
 
 @pytest.mark.slow
-def test_controller_success_rate_500_episodes(one_thread):
+def test_controller_success_rate_500_episodes():
     final, steps = _rollout_batched(list(range(500)))
     assert final["is_success"].mean() >= 0.95
     assert (steps < MAX_STEPS).all()

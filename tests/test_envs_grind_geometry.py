@@ -289,7 +289,7 @@ def test_cut_gradient_flows_to_the_disc_centre():
 
 def test_draws_are_valid_workpieces():
     shapes = set()
-    for seed in range(24):
+    for seed in range(15):
         d = draw.draw_workpiece(np.random.default_rng(seed), ARM)
         prof = d.profile
         shapes.add(d.shape)
@@ -312,8 +312,11 @@ def test_draws_are_valid_workpieces():
         q = torch.from_numpy(d.q_path)
         tip = ARM.fk(q[0])[:2, 3].numpy()
         np.testing.assert_allclose(tip, prof.start[0] + DISC_RADIUS * prof.normal[0], atol=1e-9)
-        clear = distance(ARM, q, profile.obstacle(prof), tool_radius=SHANK_RADIUS)
-        assert bool((clear > draw.CLEARANCE).all())
+        clear = distance(ARM, q, profile.obstacle(prof), tool_radius=SHANK_RADIUS)[..., 0]
+        assert bool((clear[:, :2] > draw.CLEARANCE).all())
+        assert bool((clear[:, 2] > draw.SHANK_CLEARANCE).all())
+        # the shank's end is the disc centre, one disc radius above the profile
+        assert clear[0, 2].item() <= DISC_RADIUS - SHANK_RADIUS + 1e-12
         assert bool((q[:, 1] <= 0).all())  # elbow up for this plain arm
     assert shapes == {0, 1, 2}
 

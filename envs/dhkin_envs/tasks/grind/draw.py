@@ -11,7 +11,8 @@ direction of travel, and is kept only if
    radius along the normal) is solved by :func:`dhkin.ik.analytic` in the elbow-up branch every
    :data:`PATH_STEP`, each solution is valid (inside the limits), consecutive solutions are
    continuous, the joint rates at the fastest target speed stay under half of ``qdlim``, and
-   every capsule (links and shank) clears the workpiece by :data:`CLEARANCE`, by
+   every link capsule clears the workpiece by :data:`CLEARANCE` and the shank by
+   :data:`SHANK_CLEARANCE`, by
    :func:`dhkin.planning.distance` against the :class:`~dhkin.planning.HalfSpace` or
    :class:`~dhkin.planning.Sphere` of the workpiece.
 
@@ -47,6 +48,7 @@ __all__ = [
     "MAX_REACH",
     "MIN_REACH",
     "PATH_STEP",
+    "SHANK_CLEARANCE",
     "SHAPES",
     "Draw",
     "DrawError",
@@ -66,7 +68,10 @@ MAX_INCIDENCE = math.radians(80.0)
 PATH_STEP = 0.002
 """Spacing of the IK samples along the path, m."""
 CLEARANCE = 0.005
-"""Clearance every capsule keeps from the workpiece along the path, m."""
+"""Clearance the link capsules keep from the workpiece along the path, m."""
+SHANK_CLEARANCE = 0.002
+"""Clearance the shank keeps, m: its end is the disc centre, so with the disc's edge on the
+profile the shank's end clears it by exactly ``DISC_RADIUS - SHANK_RADIUS`` (5 mm)."""
 MAX_TRIES = 1000
 """Draws tried before giving up."""
 
@@ -155,8 +160,9 @@ def follow_path(robot: DHRobot, prof: Profile, max_speed: float) -> np.ndarray |
 
     Returns:
         Joints (K, n) rad at every :data:`PATH_STEP` from A to B (both included), or None where
-        a sample has no valid elbow-up solution, the solutions jump, the joint rates exceed half
-        of ``qdlim``, or a capsule comes within :data:`CLEARANCE` of the workpiece.
+        a sample has no valid elbow-up solution, the joint rates exceed half of ``qdlim``
+        (this also catches a jump between branches or across the limits), or a link comes within
+        :data:`CLEARANCE` (the shank within :data:`SHANK_CLEARANCE`) of the workpiece.
     """
     length = float(prof.length[0])
     count = math.ceil(length / PATH_STEP) + 1
@@ -172,8 +178,8 @@ def follow_path(robot: DHRobot, prof: Profile, max_speed: float) -> np.ndarray |
     qdlim = robot.qdlim.to(q.dtype)
     if bool((rates > 0.5 * qdlim).any()):
         return None
-    clear = distance(robot, q, obstacle(prof), tool_radius=SHANK_RADIUS)
-    if bool((clear <= CLEARANCE).any()):
+    clear = distance(robot, q, obstacle(prof), tool_radius=SHANK_RADIUS)[..., 0]
+    if bool((clear[:, :-1] <= CLEARANCE).any()) or bool((clear[:, -1] <= SHANK_CLEARANCE).any()):
         return None
     return q.numpy()
 
