@@ -24,19 +24,6 @@ from dhkin_envs.tasks.grind.tool import DISC_RADIUS, SHANK_LENGTH
 ID = "dhkin/Grind-v0"
 
 
-def _run(env, policy, seed, steps=MAX_STEPS):
-    """Roll out one episode; the last (obs, reward, terminated, truncated, info)."""
-    obs, _ = env.reset(seed=seed)
-    out = None
-    for _ in range(steps):
-        action, _ = policy(obs)
-        out = env.step(action)
-        obs = out[0]
-        if out[2] or out[3]:
-            break
-    return out
-
-
 def _rollout_batched(seeds, shift=0.0, task=None):
     """The controller on B episodes at once (the task's batched rules, NumPy).
 
@@ -255,8 +242,16 @@ def test_controller_on_one_env_succeeds():
     assert action.shape == (2,) and action.dtype == np.float32 and state is None
     batch, _ = ctrl.predict(np.stack([obs, obs]))
     np.testing.assert_array_equal(batch[0], action)
-    *_, term, trunc, info = _run(env, ctrl.predict, seed=0)
+    obs, _ = env.reset(seed=0)
+    removal = []
+    for _ in range(MAX_STEPS):
+        obs, _, term, trunc, info = env.step(ctrl.predict(obs)[0])
+        removal.append(info["reward_removal"])
+        if term or trunc:
+            break
     assert term and not trunc
+    # cutting the full layer at v*, the removal term is about 1 per step (scallops aside)
+    assert 0.9 <= float(np.median(removal)) <= 1.0
     assert info["is_success"] and info["max_gouge"] <= 0.0005 and info["collisions"] == 0
     assert info["removed_fraction"] >= 0.95 and info["path_rms"] < 1e-4
 

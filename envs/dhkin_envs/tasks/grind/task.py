@@ -359,10 +359,10 @@ class GrindTask(Task):
         per_step = (material.LAYER + 0.5 * state.curvature * material.LAYER**2) * vstar * self.dt
         terms = {
             "removal": xp.clip(removed / per_step, 0.0, 1.0),
-            "speed": -xp.clip(xp.abs(speed_err) / vstar, 0.0, 1.0),
-            "gouge": -xp.clip(depth / self.success_tolerance, 0.0, 1.0),
+            "speed": 0.0 - xp.clip(xp.abs(speed_err) / vstar, 0.0, 1.0),
+            "gouge": 0.0 - xp.clip(depth / self.success_tolerance, 0.0, 1.0),
             "collision": xp.where(hit, -1.0 + 0.0 * sdf, 0.0 * sdf),
-            "smoothness": -xp.sum((action - state.action) ** 2, -1) / (4.0 * self.n),
+            "smoothness": 0.0 - xp.sum((action - state.action) ** 2, -1) / (4.0 * self.n),
         }
         reward = terms["removal"] * self.weights["removal"]
         for key in ("speed", "gouge", "collision", "smoothness"):
