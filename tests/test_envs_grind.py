@@ -346,3 +346,44 @@ def test_robot_randomization_starts_above_a():
     s = env.state
     tool = env.task.tool_point(NUMPY, s.robot, s.q)[0]
     np.testing.assert_allclose(tool, s.start[0] + DISC_RADIUS * s.normal[0], atol=1e-9)
+
+
+def test_scene_shows_the_arm_workpiece_and_material():
+    env = GrindEnv()
+    env.reset(seed=0)
+    ctrl = ResolvedRateController(env)
+    obs = env.task.observe(env.state)[0].astype(np.float32)
+    for _ in range(20):
+        obs = env.step(ctrl.predict(obs)[0])[0]
+    scene = env.task.scene(env.state)
+    s = env.state
+    k = int(s.cell_mask.sum())
+    assert scene["workpiece"].shape == (k, 2) and scene["normals"].shape == (k, 2)
+    np.testing.assert_array_equal(scene["material"], s.heights[0, :k])
+    assert (scene["material"][:5] < material.LAYER).all()  # cut behind the disc
+    assert scene["material"][-1] == material.LAYER  # untouched at B
+    np.testing.assert_allclose(
+        scene["origins"][-1] + SHANK_LENGTH * scene["frames"][-1, :2, 0],
+        scene["tool_point"],
+        atol=1e-12,
+    )
+    np.testing.assert_allclose(scene["target_path"][0], s.start[0] + DISC_RADIUS * s.normal[0])
+    render = pytest.importorskip("dhkin_envs.render")
+    if not hasattr(render, "PlanarScene"):
+        pytest.skip("no PlanarScene renderer")
+    frame = render.render_frame(
+        render.PlanarScene(
+            origins=scene["origins"],
+            tool=scene["tool_point"],
+            workpiece=scene["workpiece"],
+            normals=scene["normals"],
+            material=scene["material"],
+            layer=scene["layer"],
+            disc_radius=scene["disc_radius"],
+            trail=scene["target_path"],
+            link_radius=float(scene["radius"].max()),
+            center=scene["tool_point"],
+            extent=0.2,
+        )
+    )
+    assert frame.shape == (480, 480, 3) and frame.dtype == np.uint8

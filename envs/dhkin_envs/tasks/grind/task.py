@@ -439,12 +439,13 @@ class GrindTask(Task):
     def scene(self, state: State, index: int = 0) -> dict[str, Any]:
         """The base scene plus the workpiece (NumPy, episode ``index``).
 
-        Added keys: ``"shape"`` (a name of :data:`~.draw.SHAPES`), ``"profile"`` (K, 2) points
-        from A to B, ``"workpiece_normal"`` (K, 2), ``"material"`` (C, 2) the surface of the
-        remaining material (profile points raised by their heights, path cells only),
-        ``"heights"`` (C,) m, ``"tool_path"`` (K, 2) the disc centre's target path (the profile
-        offset by the disc radius), ``"disc_center"`` (2,) and ``"disc_radius"`` (m), the
-        ``"curvature"`` (1/m) and ``"layer"`` thickness (m).
+        Added keys, named as :class:`dhkin_envs.render.PlanarScene` names them: ``"origins"``
+        (n + 1, 2) planar frame origins, ``"tool_point"`` (2,) the disc centre, ``"workpiece"``
+        (k, 2) the profile at the height field's cells from A to B, ``"normals"`` (k, 2) its
+        outward normals, ``"material"`` (k,) the material height above the profile at each (m;
+        ``layer`` untouched, negative where gouged), ``"layer"`` (m) and ``"disc_radius"`` (m);
+        and ``"target_path"`` (64, 2) the disc centre's target path (the profile offset by the
+        disc radius), ``"shape"`` (a name of :data:`~.draw.SHAPES`), ``"curvature"`` (1/m).
         """
         assert isinstance(state, GrindState)
         out = super().scene(state, index)
@@ -453,20 +454,17 @@ class GrindTask(Task):
         u = np.linspace(0.0, float(prof.length[0]), 64)[None]
         p, _, n = profile.frame_at(prof, u)
         mask = xp.to_numpy(state.cell_mask)[index]
-        pts = xp.to_numpy(state.cell_point)[index][mask]
-        nrm = xp.to_numpy(state.cell_normal)[index][mask]
-        h = xp.to_numpy(state.heights)[index][mask]
         out.update(
-            shape=SHAPES[int(xp.to_numpy(state.shape)[index])],
-            profile=p[0],
-            workpiece_normal=n[0],
-            material=pts + np.clip(h, 0.0, None)[:, None] * nrm,
-            heights=h,
-            tool_path=p[0] + DISC_RADIUS * n[0],
-            disc_center=xp.to_numpy(state.tool)[index],
-            disc_radius=DISC_RADIUS,
-            curvature=float(prof.curvature[0]),
+            origins=out["frames"][:, :2, 3].copy(),
+            tool_point=xp.to_numpy(state.tool)[index],
+            workpiece=xp.to_numpy(state.cell_point)[index][mask],
+            normals=xp.to_numpy(state.cell_normal)[index][mask],
+            material=xp.to_numpy(state.heights)[index][mask],
             layer=material.LAYER,
+            disc_radius=DISC_RADIUS,
+            target_path=p[0] + DISC_RADIUS * n[0],
+            shape=SHAPES[int(xp.to_numpy(state.shape)[index])],
+            curvature=float(prof.curvature[0]),
         )
         return out
 
