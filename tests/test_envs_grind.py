@@ -323,6 +323,20 @@ def test_torch_path_equals_numpy_and_is_differentiable():
     assert torch.isfinite(obs_grad).all() and obs_grad.abs().sum() > 0
 
 
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_differentiable_rollout_through_several_steps(dtype):
+    task = GrindTask()
+    state = task.reset([np.random.default_rng(s) for s in (0, 1)], TorchNamespace(dtype=dtype))
+    actions = torch.full((6, 2, 2), 0.02, dtype=dtype, requires_grad=True)
+    total = torch.zeros((), dtype=dtype)
+    for k in range(6):
+        state, reward, _, _ = task.step(state, actions[k])
+        total = total + reward.sum()
+    assert task.observe(state).dtype == dtype
+    (grad,) = torch.autograd.grad(total, actions)
+    assert torch.isfinite(grad).all() and grad.abs().sum() > 0
+
+
 def test_profile_of_the_observation_is_the_workpiece():
     env = GrindEnv()
     for seed in range(4):
