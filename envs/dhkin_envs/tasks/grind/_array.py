@@ -14,7 +14,19 @@ from typing import Any
 import numpy as np
 import torch
 
-__all__ = ["Array", "dot", "gather_last", "namespace", "safe_div", "safe_sqrt", "total"]
+__all__ = [
+    "Array",
+    "clip",
+    "dot",
+    "gather_last",
+    "namespace",
+    "safe_div",
+    "safe_sqrt",
+    "total",
+]
+
+_TINY = 1e-30
+"""Floor under square roots: sqrt(_TINY) = 1e-15 m, far below any length here."""
 
 Array = Any
 """A NumPy array or a torch tensor (the rules accept either, never a mix)."""
@@ -46,17 +58,24 @@ def total(x: Array) -> Array:
 
 
 def safe_sqrt(x: Array) -> Array:
-    """``sqrt(max(x, 0))`` with value and gradient 0 where ``x <= 0`` (no NaN gradients)."""
-    xp = namespace(x)
-    ok = x > 0.0
-    return xp.where(ok, xp.sqrt(xp.where(ok, x, 1.0)), 0.0 * x)
+    """``sqrt(max(x, 1e-30))``: 1e-15 where ``x <= 0``, with gradient 0 there (no NaN)."""
+    if isinstance(x, np.ndarray):
+        return np.sqrt(np.maximum(x, _TINY))
+    return torch.sqrt(torch.clamp(x, min=_TINY))
+
+
+def clip(x: Array, lo: float, hi: float) -> Array:
+    """``x`` clipped to ``[lo, hi]`` (NumPy's ``np.clip`` wrapper costs ~5 µs at batch 1)."""
+    if isinstance(x, np.ndarray):
+        return np.minimum(np.maximum(x, lo), hi)
+    return torch.clamp(x, lo, hi)
 
 
 def safe_div(num: Array, den: Array) -> Array:
-    """``num / den`` where ``den != 0``, else 0 (no NaN, no gradient trouble)."""
-    xp = namespace(num, den)
-    ok = den != 0.0
-    return xp.where(ok, num / xp.where(ok, den, 1.0), 0.0 * num)
+    """``num / den`` for ``den >= 0``, with ``den`` floored at 1e-30 (0 / 0 gives 0)."""
+    if isinstance(den, np.ndarray):
+        return num / np.maximum(den, _TINY)
+    return num / torch.clamp(den, min=_TINY)
 
 
 def gather_last(a: Array, index: Array) -> Array:

@@ -12,7 +12,7 @@ A capsule with clearance ``<= 0`` touches the workpiece: a collision.
 
 from __future__ import annotations
 
-from ._array import Array, dot, namespace, safe_div, safe_sqrt
+from ._array import Array, clip, dot, namespace, safe_div, safe_sqrt
 from .profile import Profile, arc_centre
 
 __all__ = ["clearance"]
@@ -36,7 +36,7 @@ def clearance(prof: Profile, p0: Array, p1: Array, radius: Array) -> Array:
     o, r_disc = arc_centre(prof)
     d = p1 - p0
     w = o[:, None, :] - p0
-    t = xp.clip(safe_div(dot(w, d), dot(d, d)), 0.0, 1.0)
+    t = clip(safe_div(dot(w, d), dot(d, d)), 0.0, 1.0)
     e = p0 + t[..., None] * d - o[:, None, :]
     disc = safe_sqrt(dot(e, e)) - r_disc[:, None]
     return xp.where(prof.curvature[:, None] > 0.0, disc, half) - radius

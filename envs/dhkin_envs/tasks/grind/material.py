@@ -28,7 +28,7 @@ from typing import NamedTuple
 import numpy as np
 import torch
 
-from ._array import Array, dot, gather_last, namespace, safe_sqrt, total
+from ._array import Array, clip, dot, gather_last, namespace, safe_sqrt, total
 from .profile import Profile, frame_at
 
 __all__ = [
@@ -121,7 +121,7 @@ def cut(heights: Array, cells: Cells, centre: Array, radius: float) -> Array:
 def layer_area(heights: Array, cells: Cells) -> Array:
     """Area of the layer still standing, (B,) m² (heights clipped to [0, LAYER])."""
     xp = namespace(heights)
-    h = xp.clip(heights, 0.0, LAYER)
+    h = clip(heights, 0.0, LAYER)
     k = cells.curvature[:, None]
     area = (h + 0.5 * k * h * h) * cells.width[:, None]
     return total(xp.where(cells.mask, area, 0.0 * area))
@@ -162,7 +162,7 @@ def sample_heights(
     x = us / cells.width[:, None] - 0.5
     ncell = total(cells.mask)[:, None]
     top = ncell - 1
-    x = xp.clip(x, 0.0 * x, top + 0.0 * x)
+    x = xp.minimum(xp.maximum(x, 0.0 * x), top + 0.0 * x)
     i0 = xp.floor(x)
     frac = x - i0
     j0 = i0.astype(np.int64) if xp is np else i0.long()

@@ -35,6 +35,7 @@ __all__ = [
     "end_point",
     "frame_at",
     "from_ends",
+    "locate",
     "obstacle",
     "project",
     "signed_distance",
@@ -101,6 +102,27 @@ def arc_centre(prof: Profile) -> tuple[Array, Array]:
     return prof.start - prof.normal * radius[:, None], radius
 
 
+def locate(prof: Profile, c: Array) -> tuple[Array, Array]:
+    """:func:`project` and :func:`signed_distance` of the same points, sharing their work.
+
+    Args:
+        prof: Profiles, batch (B,).
+        c: Points, (B, 2) m.
+
+    Returns:
+        ``(u, d)``: arc length coordinates of the feet (B,) m and signed distances (B,) m.
+    """
+    xp = namespace(c, prof.start)
+    arc = prof.curvature > 0.0
+    d = c - prof.start
+    o, radius = arc_centre(prof)
+    e = c - o
+    et, en = dot(e, prof.tangent), dot(e, prof.normal)
+    u = xp.where(arc, radius * xp.atan2(et, en), dot(d, prof.tangent))
+    dist = xp.where(arc, safe_sqrt(et * et + en * en) - radius, dot(d, prof.normal))
+    return u, dist
+
+
 def project(prof: Profile, c: Array) -> Array:
     """Arc length coordinate of the foot of points on the (continued) profile.
 
@@ -112,13 +134,7 @@ def project(prof: Profile, c: Array) -> Array:
         ``u`` (B,) m: ``(c - A) . t_A`` for a line, ``radius * angle`` of ``c - O`` from ``n_A``
         towards ``t_A`` for an arc (in (-pi, pi] times the radius).
     """
-    xp = namespace(c, prof.start)
-    d = c - prof.start
-    line_u = dot(d, prof.tangent)
-    o, radius = arc_centre(prof)
-    e = c - o
-    ang = xp.atan2(dot(e, prof.tangent), dot(e, prof.normal))
-    return xp.where(prof.curvature > 0.0, radius * ang, line_u)
+    return locate(prof, c)[0]
 
 
 def signed_distance(prof: Profile, c: Array) -> Array:
@@ -131,11 +147,7 @@ def signed_distance(prof: Profile, c: Array) -> Array:
     Returns:
         ``(c - A) . n_A`` for a line (half-space), ``|c - O| - radius`` for an arc (disc).
     """
-    xp = namespace(c, prof.start)
-    line_d = dot(c - prof.start, prof.normal)
-    o, radius = arc_centre(prof)
-    e = c - o
-    return xp.where(prof.curvature > 0.0, safe_sqrt(dot(e, e)) - radius, line_d)
+    return locate(prof, c)[1]
 
 
 def obstacle(prof: Profile, index: int = 0) -> Obstacle:

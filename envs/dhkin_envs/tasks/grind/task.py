@@ -339,7 +339,7 @@ class GrindTask(Task):
         removed = state.layer_left - layer_left
         fraction = 1.0 - layer_left / state.layer_total
         # faults
-        sdf = profile.signed_distance(prof, tool)
+        u, sdf = profile.locate(prof, tool)
         depth = xp.maximum(DISC_RADIUS - sdf, 0.0 * sdf)
         max_gouge = xp.maximum(state.max_gouge, depth)
         p0, p1 = capsules(origins, tool)
@@ -347,7 +347,7 @@ class GrindTask(Task):
         hit = (clear <= 0.0).any(-1)
         collisions = state.collisions + xp.where(hit, 1.0 + 0.0 * sdf, 0.0 * sdf)
         # progress and errors
-        progress = profile.project(prof, tool) / prof.length
+        progress = u / prof.length
         path_err = xp.abs(sdf - DISC_RADIUS)
         speed = xp.norm(velocity, -1)
         speed_err = speed - state.target_speed
