@@ -29,7 +29,7 @@ import dhkin
 from dhkin.errors import InputValueError
 
 from ..._xp import Array, ArrayNamespace
-from .._base import RobotLike, State, Task, Transition
+from .._base import RobotLike, State, Task, Transition, resolve_robot
 from . import collision, material, profile
 from .draw import SHAPES, draw_workpiece
 from .profile import Profile
@@ -167,6 +167,12 @@ class GrindTask(Task):
         min_removed: Removed fraction success needs (default 0.95).
         accel_limit: Bound each step's change of joint velocity by ``qddlim``.
         robot_randomization: ``{field: std}`` per-episode D-H perturbation.
+
+    Attributes:
+        robot: The arm with the shank as its tool (``Tx(0.1)``).
+        weights: The reward weights by term name.
+        min_removed: Removed fraction success needs.
+        radii: Capsule radii, links then shank, (n + 1,) m.
     """
 
     def __init__(
@@ -183,8 +189,6 @@ class GrindTask(Task):
         accel_limit: bool = False,
         robot_randomization: Mapping[str, object] | None = None,
     ) -> None:
-        from .._base import resolve_robot
-
         arm = resolve_robot(robot)
         if arm.n != 2 or dhkin.ik.closed_form_family(arm) != "2r":
             raise InputValueError(f"robot: expected a planar 2R arm, got {arm.name!r}")
