@@ -239,7 +239,12 @@ def test_controller_on_one_env_succeeds():
     ctrl = ResolvedRateController(env)
     obs, _ = env.reset(seed=0)
     action, state = ctrl.predict(obs)
-    assert action.shape == (2,) and action.dtype == np.float32 and state is None
+    assert action.shape == (2,) and action.dtype == np.float32 and state.size == 0
+    assert isinstance(ctrl, dhkin_envs.Controller)
+    with pytest.raises(DHKinError, match="observation"):
+        ctrl.predict(obs[:-1])
+    with pytest.raises(DHKinError, match="Grind"):
+        ResolvedRateController(gym.make("dhkin/PlanarReach-v0"))
     batch, _ = ctrl.predict(np.stack([obs, obs]))
     np.testing.assert_array_equal(batch[0], action)
     obs, _ = env.reset(seed=0)

@@ -16,6 +16,9 @@ from gymnasium.envs.registration import register, registry
 
 from . import tasks as tasks
 from ._single import TaskEnv as TaskEnv
+from .controllers import AnalyticIKController as AnalyticIKController
+from .controllers import Controller as Controller
+from .controllers import NumericIKController as NumericIKController
 from .controllers_grind import ResolvedRateController as ResolvedRateController
 from .grind import GrindEnv as GrindEnv
 from .reach import PlanarReachEnv as PlanarReachEnv
@@ -25,7 +28,10 @@ from .reach import PumaReachGoalEnv as PumaReachGoalEnv
 
 __all__ = [
     "ENV_IDS",
+    "AnalyticIKController",
+    "Controller",
     "GrindEnv",
+    "NumericIKController",
     "PlanarReachEnv",
     "PlanarReachGoalEnv",
     "PumaReachEnv",

@@ -9,11 +9,12 @@ import numpy as np
 import torch
 
 import dhkin
-from dhkin.errors import InputShapeError, InputValueError
+from dhkin.errors import InputValueError
 
+from .controllers import Controller
 from .tasks.grind.profile import from_ends, project
 from .tasks.grind.reference import offset_trajectory
-from .tasks.grind.task import OBS_DIM, OBS_LAYOUT, GrindTask
+from .tasks.grind.task import OBS_LAYOUT, GrindTask
 from .tasks.grind.tool import DISC_RADIUS
 
 __all__ = ["ResolvedRateController"]
@@ -22,7 +23,7 @@ _BEYOND = 0.02
 """How far past B the reference continues (m), so the tool crosses B's end instead of stopping."""
 
 
-class ResolvedRateController:
+class ResolvedRateController(Controller):
     """Follows the constant-speed trajectory along the profile, offset by the disc radius.
 
     At each step it rebuilds the workpiece's profile from the observation (A, B, their normals
@@ -34,11 +35,13 @@ class ResolvedRateController:
     step, ``(p_ref - p) / dt``, becomes joint rates by the damped least-squares resolved rate
     (:func:`dhkin.resolved_rate`, position rows) of the robot model, and the action is those
     rates over ``qdlim``, clipped to [-1, 1]. It sees only the observation and the robot
-    model.
+    model. It keeps no state between calls (the returned state is an empty (B, 0) array).
 
     Args:
         env: A ``dhkin/Grind-v0`` env (wrapped or not).
         gain: Fraction of the position error corrected per step (1: dead-beat).
+        threads: torch's intra-op threads during :meth:`predict` (see
+            :class:`~dhkin_envs.Controller`; the batched 2x2 solves run faster on one).
 
     Example:
         >>> import gymnasium as gym, dhkin_envs
@@ -50,45 +53,25 @@ class ResolvedRateController:
         (2,)
     """
 
-    def __init__(self, env: gym.Env[Any, Any], *, gain: float = 1.0) -> None:
-        task = getattr(env.unwrapped, "task", None)
-        if not isinstance(task, GrindTask):
+    def __init__(
+        self, env: gym.Env[Any, Any], *, gain: float = 1.0, threads: int | None = 1
+    ) -> None:
+        super().__init__(env, threads=threads)
+        if not isinstance(self.task, GrindTask):
             raise InputValueError(
                 f"env: expected a dhkin/Grind-v0 env, got {type(env.unwrapped).__name__}"
             )
         if not (isinstance(gain, (int, float)) and 0.0 < gain <= 1.0):
             raise InputValueError(f"gain: expected a number in (0, 1], got {gain!r}")
-        self.robot = task.robot
-        self.dt = task.dt
+        self.dt = self.task.dt
         self.gain = float(gain)
-        self.qdlim = task.joint_limits.qdlim.copy()
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = False,
-    ) -> tuple[np.ndarray, Any]:
-        """Actions for observations, SB3's signature.
-
-        Args:
-            observation: (35,) or (B, 35) observations.
-            state: Passed through (the controller has none).
-            episode_start: Ignored.
-            deterministic: Ignored (the controller is deterministic).
-
-        Returns:
-            ``(action, state)``: actions (2,) or (B, 2) float32 in [-1, 1].
-        """
-        del episode_start, deterministic
-        obs = np.asarray(observation, dtype=np.float64)
-        single = obs.ndim == 1
-        if obs.shape[-1:] != (OBS_DIM,) or obs.ndim > 2:
-            raise InputShapeError(
-                f"observation: expected shape ({OBS_DIM},) or (B, {OBS_DIM}), got {obs.shape}"
-            )
-        o = torch.from_numpy(obs.reshape(-1, OBS_DIM))
+    def act(
+        self, obs: Any, state: np.ndarray | None, episode_start: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Actions (B, 2) for observations (B, 35) (unclipped; ``predict`` clips them)."""
+        del state, episode_start
+        o = torch.from_numpy(np.asarray(obs, dtype=np.float64))
 
         def part(key: str) -> torch.Tensor:
             return o[:, OBS_LAYOUT[key]]
@@ -104,5 +87,4 @@ class ResolvedRateController:
         v = (ref - tool) * (self.gain / self.dt)
         twist = torch.cat((v, torch.zeros_like(v[:, :1])), -1)
         qd = dhkin.resolved_rate(self.robot, part("q"), twist, which="position")
-        action = np.clip(qd.numpy() / self.qdlim, -1.0, 1.0).astype(np.float32)
-        return (action[0] if single else action), state
+        return qd.numpy() / self.qdlim, np.zeros((o.shape[0], 0))
