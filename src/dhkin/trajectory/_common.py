@@ -21,6 +21,7 @@ __all__ = [
 ]
 
 Tensor = torch.Tensor
+Limit = Tensor | float | None
 
 
 def as_like(x: object, name: str, *, like: Tensor, check: bool = True) -> Tensor:
