@@ -72,10 +72,10 @@ def test_registered_with_the_time_limit():
 
 
 def test_gymnasium_check_env_with_warnings_as_errors():
-    env = gym.make(ID)
+    env = gym.make(ID, render_mode="rgb_array")
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        check_env(env.unwrapped, skip_render_check=True)
+        check_env(env.unwrapped)
 
 
 def test_sb3_check_env():
@@ -387,22 +387,16 @@ def test_scene_shows_the_arm_workpiece_and_material():
         atol=1e-12,
     )
     np.testing.assert_allclose(scene["target_path"][0], s.start[0] + DISC_RADIUS * s.normal[0])
-    render = pytest.importorskip("dhkin_envs.render")
-    if not hasattr(render, "PlanarScene"):
-        pytest.skip("no PlanarScene renderer")
-    frame = render.render_frame(
-        render.PlanarScene(
-            origins=scene["origins"],
-            tool=scene["tool_point"],
-            workpiece=scene["workpiece"],
-            normals=scene["normals"],
-            material=scene["material"],
-            layer=scene["layer"],
-            disc_radius=scene["disc_radius"],
-            trail=scene["target_path"],
-            link_radius=float(scene["radius"].max()),
-            center=scene["tool_point"],
-            extent=0.2,
-        )
-    )
+    # the env's frames: arm, workpiece, material (cut and left), tool trail
+    env = GrindEnv(render_mode="rgb_array")
+    obs, _ = env.reset(seed=0)
+    first = env.render()
+    for _ in range(20):
+        obs = env.step(ctrl.predict(obs)[0])[0]
+    frame = env.render()
     assert frame.shape == (480, 480, 3) and frame.dtype == np.uint8
+    assert env.metadata["render_fps"] == 50
+    assert not np.array_equal(first, frame)
+    scene = env.task.render_scene(env.state)
+    np.testing.assert_array_equal(scene.material, env.state.heights[0, :k])
+    assert scene.disc_radius == DISC_RADIUS and scene.workpiece.shape == (k, 2)

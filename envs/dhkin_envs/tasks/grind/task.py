@@ -443,7 +443,8 @@ class GrindTask(Task):
     def scene(self, state: State, index: int = 0) -> dict[str, Any]:
         """The base scene plus the workpiece (NumPy, episode ``index``).
 
-        Added keys, named as :class:`dhkin_envs.render.PlanarScene` names them: ``"origins"``
+        Added keys, named as :class:`dhkin_envs.render.PlanarScene` names them (``"planar"``
+        True, so :meth:`~dhkin_envs.tasks.Task.render_scene` draws a planar scene): ``"origins"``
         (n + 1, 2) planar frame origins, ``"tool_point"`` (2,) the disc centre, ``"workpiece"``
         (k, 2) the profile at the height field's cells from A to B, ``"normals"`` (k, 2) its
         outward normals, ``"material"`` (k,) the material height above the profile at each (m;
@@ -459,6 +460,7 @@ class GrindTask(Task):
         p, _, n = profile.frame_at(prof, u)
         mask = xp.to_numpy(state.cell_mask)[index]
         out.update(
+            planar=True,
             origins=out["frames"][:, :2, 3].copy(),
             tool_point=xp.to_numpy(state.tool)[index],
             workpiece=xp.to_numpy(state.cell_point)[index][mask],
