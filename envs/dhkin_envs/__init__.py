@@ -19,6 +19,8 @@ from ._single import TaskEnv as TaskEnv
 from .controllers import AnalyticIKController as AnalyticIKController
 from .controllers import Controller as Controller
 from .controllers import NumericIKController as NumericIKController
+from .controllers_grind import ResolvedRateController as ResolvedRateController
+from .grind import GrindEnv as GrindEnv
 from .reach import PlanarReachEnv as PlanarReachEnv
 from .reach import PlanarReachGoalEnv as PlanarReachGoalEnv
 from .reach import PumaReachEnv as PumaReachEnv
@@ -28,11 +30,13 @@ __all__ = [
     "ENV_IDS",
     "AnalyticIKController",
     "Controller",
+    "GrindEnv",
     "NumericIKController",
     "PlanarReachEnv",
     "PlanarReachGoalEnv",
     "PumaReachEnv",
     "PumaReachGoalEnv",
+    "ResolvedRateController",
     "TaskEnv",
     "tasks",
 ]
@@ -43,7 +47,7 @@ _ENVS: dict[str, tuple[str, int]] = {
     "dhkin/PumaReach-v0": ("dhkin_envs.reach:PumaReachEnv", 200),
     "dhkin/PlanarReachGoal-v0": ("dhkin_envs.reach:PlanarReachGoalEnv", 100),
     "dhkin/PumaReachGoal-v0": ("dhkin_envs.reach:PumaReachGoalEnv", 200),
-    # "dhkin/Grind-v0": ("dhkin_envs.grind:GrindEnv", <steps>),  (added with the Grind env)
+    "dhkin/Grind-v0": ("dhkin_envs.grind:GrindEnv", 750),  # 0.2 m at 0.02 m/s + 50%, dt 0.02
 }
 
 ENV_IDS: tuple[str, ...] = tuple(_ENVS)
