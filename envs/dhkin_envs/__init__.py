@@ -25,6 +25,10 @@ from .reach import PlanarReachEnv as PlanarReachEnv
 from .reach import PlanarReachGoalEnv as PlanarReachGoalEnv
 from .reach import PumaReachEnv as PumaReachEnv
 from .reach import PumaReachGoalEnv as PumaReachGoalEnv
+from .render import PlanarScene as PlanarScene
+from .render import SpatialScene as SpatialScene
+from .render import record as record
+from .render import render_frame as render_frame
 
 __all__ = [
     "ENV_IDS",
@@ -34,10 +38,14 @@ __all__ = [
     "NumericIKController",
     "PlanarReachEnv",
     "PlanarReachGoalEnv",
+    "PlanarScene",
     "PumaReachEnv",
     "PumaReachGoalEnv",
     "ResolvedRateController",
+    "SpatialScene",
     "TaskEnv",
+    "record",
+    "render_frame",
     "tasks",
 ]
 

@@ -105,9 +105,7 @@ def _frames(
 def _write_gif(frames: Generator[np.ndarray, None, None], path: str, fps: float) -> None:
     # Palette images as they come (what Pillow's GIF writer does to RGB frames anyway), so a
     # long episode holds one byte per pixel, not three.
-    images = [
-        Image.fromarray(f).convert("P", palette=Image.Palette.ADAPTIVE) for f in frames
-    ]
+    images = [Image.fromarray(f).convert("P", palette=Image.Palette.ADAPTIVE) for f in frames]
     images[0].save(
         path,
         format="GIF",
