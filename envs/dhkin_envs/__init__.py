@@ -45,4 +45,10 @@ ENV_IDS: tuple[str, ...] = tuple(_ENVS)
 
 for _id, (_entry, _steps) in _ENVS.items():
     if _id not in registry:
-        register(id=_id, entry_point=_entry, max_episode_steps=_steps)
+        register(
+            id=_id,
+            entry_point=_entry,
+            max_episode_steps=_steps,
+            # the torch vector env of each id: dhkin_envs.vector.<Name>VectorEnv for <Name>Env
+            vector_entry_point=f"dhkin_envs.vector:{_entry.split(':')[1][:-3]}VectorEnv",
+        )

@@ -12,7 +12,14 @@ from dhkin.errors import InputValueError
 from ._xp import NUMPY, Array
 from .tasks._base import State, Task, validate_action
 
-__all__ = ["TaskEnv"]
+__all__ = ["TaskEnv", "render_state"]
+
+
+def render_state(task: Task, state: State, index: int = 0) -> np.ndarray:
+    """An RGB frame (H, W, 3) uint8 of episode ``index`` of a batch (single and vector envs)."""
+    from .render import render_frame  # type: ignore[import-not-found,unused-ignore]
+
+    return render_frame(task.scene(state, index))  # type: ignore[arg-type,unused-ignore]
 
 
 class TaskEnv(gym.Env):
@@ -105,9 +112,7 @@ class TaskEnv(gym.Env):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
             return None
-        from .render import render_frame  # type: ignore[import-not-found,unused-ignore]
-
-        return render_frame(self.task.scene(self.state))
+        return render_state(self.task, self.state)
 
     def _observation(self, state: State) -> Any:
         obs: Array | dict[str, Array] = self.task.observe(state)

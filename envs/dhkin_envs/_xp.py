@@ -23,6 +23,7 @@ import numpy as np
 import torch
 
 from dhkin import DHRobot
+from dhkin.errors import InputValueError
 
 __all__ = ["NUMPY", "Array", "ArrayNamespace", "NumpyNamespace", "TorchNamespace"]
 
@@ -104,6 +105,14 @@ class ArrayNamespace:
     def clip(self, x: Array, lo: Array | float, hi: Array | float) -> Array:
         """``x`` clipped to ``[lo, hi]`` (broadcast); the gradient is that of the clamp."""
         raise NotImplementedError
+
+    def clip_joints(self, x: Array, lo: Array, hi: Array) -> Array:
+        """Joints clipped to their limits (the dynamics' one joint clip; :meth:`clip` here).
+
+        :class:`TorchNamespace` with ``clip_gradient="straight_through"`` gives it the
+        gradient of the identity instead of the clamp's.
+        """
+        return self.clip(x, lo, hi)
 
     def where(self, cond: Array, a: Array, b: Array) -> Array:
         """``a`` where ``cond`` else ``b`` (broadcast)."""
@@ -237,19 +246,33 @@ class TorchNamespace(ArrayNamespace):
     Args:
         dtype: Floating dtype of states (and of observations).
         device: Device of every tensor.
+        clip_gradient: Gradient of the joint clip (:meth:`clip_joints`): ``"clamp"``, the true
+            derivative (0 for a joint pushed against its limit), or ``"straight_through"``,
+            as if unclipped (the forward values are clipped either way).
     """
 
     name = "torch"
 
     def __init__(
-        self, dtype: torch.dtype = torch.float32, device: torch.device | str = "cpu"
+        self,
+        dtype: torch.dtype = torch.float32,
+        device: torch.device | str = "cpu",
+        clip_gradient: str = "clamp",
     ) -> None:
+        if clip_gradient not in ("clamp", "straight_through"):
+            raise InputValueError(
+                f"clip_gradient: expected 'clamp' or 'straight_through', got {clip_gradient!r}"
+            )
         self.dtype = dtype
         self.device = torch.device(device)
         self.obs_dtype = dtype
+        self.clip_gradient = clip_gradient
 
     def __repr__(self) -> str:
-        return f"TorchNamespace(dtype={self.dtype}, device={self.device})"
+        return (
+            f"TorchNamespace(dtype={self.dtype}, device={self.device}, "
+            f"clip_gradient={self.clip_gradient!r})"
+        )
 
     def asarray(self, x: object) -> Array:
         if isinstance(x, torch.Tensor):
@@ -292,6 +315,12 @@ class TorchNamespace(ArrayNamespace):
             hi_t = torch.as_tensor(hi, dtype=x.dtype, device=x.device)
             return torch.clamp(x, lo_t, hi_t)
         return torch.clamp(x, lo, hi)
+
+    def clip_joints(self, x: Array, lo: Array, hi: Array) -> Array:
+        y = self.clip(x, lo, hi)
+        if self.clip_gradient == "clamp" or not x.requires_grad:
+            return y
+        return y.detach() + (x - x.detach())  # the clipped values, the identity's gradient
 
     def where(self, cond: Array, a: Array, b: Array) -> Array:
         return torch.where(cond, a, b)

@@ -84,5 +84,5 @@ def integrate_joints(
     if accel_limit:
         dv = qddlim * dt
         cmd = xp.clip(cmd, qd - dv, qd + dv)
-    q_new = xp.clip(q + cmd * dt, lower, upper)
+    q_new = xp.clip_joints(q + cmd * dt, lower, upper)
     return q_new, (q_new - q) / dt
