@@ -64,9 +64,12 @@ def test_make_vec_uses_the_vector_entry_point(env_id: str) -> None:
     sync = gym.make_vec(env_id, num_envs=2, vectorization_mode="sync")
     assert isinstance(sync, gym.vector.SyncVectorEnv)
     obs, _ = sync.reset(seed=0)
-    assert sync.single_observation_space.contains(
-        obs if not isinstance(obs, dict) else {k: v[0] for k, v in obs.items()}
-    ) or obs.shape[0] == 2
+    assert (
+        sync.single_observation_space.contains(
+            obs if not isinstance(obs, dict) else {k: v[0] for k, v in obs.items()}
+        )
+        or obs.shape[0] == 2
+    )
 
 
 def test_single_env_kwargs_and_vector_kwargs() -> None:
@@ -251,10 +254,13 @@ def test_autoreset_matches_gymnasium_sync(
 
 def test_disabled_mode_and_partial_resets() -> None:
     envs = gym.make_vec(
-        "dhkin/PlanarReach-v0", num_envs=4, max_episode_steps=2,
-        autoreset_mode=AutoresetMode.DISABLED, dtype=torch.float64,
+        "dhkin/PlanarReach-v0",
+        num_envs=4,
+        max_episode_steps=2,
+        autoreset_mode=AutoresetMode.DISABLED,
+        dtype=torch.float64,
     )
-    obs0, _ = envs.reset(seed=1)
+    envs.reset(seed=1)
     a = torch.full((4, 2), 0.3, dtype=torch.float64)
     envs.step(a)
     obs, _, _, trunc, _ = envs.step(a)
@@ -342,8 +348,9 @@ def test_bad_actions_name_the_copies_and_change_nothing() -> None:
 
 
 def test_goal_env_compute_reward_numpy_and_torch() -> None:
-    envs = gym.make_vec("dhkin/PlanarReachGoal-v0", num_envs=8, success_tolerance=0.6,
-                        reward_type="sparse")
+    envs = gym.make_vec(
+        "dhkin/PlanarReachGoal-v0", num_envs=8, success_tolerance=0.6, reward_type="sparse"
+    )
     envs.reset(seed=0)
     rng = np.random.default_rng(0)
     seen = set()

@@ -54,7 +54,11 @@ def test_summed_reward_gradient_matches_finite_differences(
 ) -> None:
     T, N = 6, 2
     envs = gym.make_vec(
-        env_id, num_envs=N, dtype=torch.float64, differentiable=True, max_episode_steps=T,
+        env_id,
+        num_envs=N,
+        dtype=torch.float64,
+        differentiable=True,
+        max_episode_steps=T,
         **kwargs,
     )
     n = envs.single_action_space.shape[0]

@@ -67,7 +67,7 @@ def put_rows(task: Task, state: State, rows: torch.Tensor, fresh: State) -> Stat
 
 def detached(state: State) -> State:
     """``state`` with every (B, ...) tensor detached from the autograd graph (values shared)."""
-    changes = {}
+    changes: dict[str, Any] = {}
     for name in batch_fields(state):
         value = getattr(state, name)
         if isinstance(value, torch.Tensor) and value.requires_grad:

@@ -361,7 +361,7 @@ class TaskVectorEnv(gym.vector.VectorEnv):
             raise InputValueError(
                 f"seed: expected None, an int or a list of {N} ints (or None), got {seed!r}"
             )
-        old = self._rngs or [None] * N
+        old: list[np.random.Generator | None] = [None] * N if self._rngs is None else [*self._rngs]
         rngs = []
         for s, rng in zip(seeds, old, strict=True):
             if s is None:
