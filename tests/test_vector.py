@@ -198,6 +198,8 @@ CASES = [
             "robot_randomization": {"a": 0.01, "alpha": 0.01},
         },
     ),
+    # collisions terminate random grinding early; per-episode workpieces are merged by row
+    ("dhkin/Grind-v0", {"max_episode_steps": 12}),
 ]
 
 
@@ -206,7 +208,7 @@ CASES = [
 def test_autoreset_matches_gymnasium_sync(
     env_id: str, kwargs: dict[str, Any], mode: AutoresetMode
 ) -> None:
-    N, T = 6, 40
+    N, T = (3, 25) if env_id == "dhkin/Grind-v0" else (6, 40)
     envs = gym.make_vec(
         env_id, num_envs=N, dtype=torch.float64, numpy=True, autoreset_mode=mode, **kwargs
     )

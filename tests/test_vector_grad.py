@@ -135,3 +135,17 @@ def test_detach_state_cuts_the_graph_between_windows() -> None:
     torch.testing.assert_close(r_cut.detach(), r_linked.detach())  # same values
     g1, g2 = torch.autograd.grad(r_cut.sum(), (a1, a2), allow_unused=True)
     assert g1 is None and g2 is not None
+
+
+def test_grind_reward_gradient_matches_finite_differences() -> None:
+    """Grind's total reward over a few steps (its differentiable terms; GrindVectorEnv docs)."""
+    T, N = 3, 2
+    envs = gym.make_vec(
+        "dhkin/Grind-v0", num_envs=N, dtype=torch.float64, differentiable=True, max_episode_steps=T
+    )
+    gen = torch.Generator().manual_seed(1)
+    actions = (0.2 * torch.randn(T, N, 2, dtype=torch.float64, generator=gen)).requires_grad_()
+    f = _episode_return(envs, seed=3)
+    assert torch.autograd.gradcheck(f, (actions,), eps=1e-6, atol=1e-5, rtol=1e-4)
+    (g,) = torch.autograd.grad(f(actions), actions)
+    assert bool(torch.isfinite(g).all()) and float(g.abs().sum()) > 0.0

@@ -34,11 +34,13 @@ from dhkin.errors import InputShapeError, InputValueError
 from ._batch import detached, put_rows
 from ._single import TaskEnv, render_state
 from ._xp import Array, TorchNamespace
+from .grind import GrindEnv
 from .reach import PlanarReachEnv, PlanarReachGoalEnv, PumaReachEnv, PumaReachGoalEnv
 from .tasks._base import State, Task
 from .tasks.reach import ReachGoalTask
 
 __all__ = [
+    "GrindVectorEnv",
     "PlanarReachGoalVectorEnv",
     "PlanarReachVectorEnv",
     "PumaReachGoalVectorEnv",
@@ -514,3 +516,21 @@ class PumaReachGoalVectorEnv(_GoalVectorEnv):
     """
 
     env_class = PumaReachGoalEnv
+
+
+class GrindVectorEnv(_RegisteredVectorEnv):
+    """``dhkin/Grind-v0`` at batch N (:class:`TaskVectorEnv` over its task).
+
+    Takes :class:`~dhkin_envs.GrindEnv`'s keyword arguments plus the vector ones.
+
+    Differentiable terms (``differentiable=True``; :class:`~dhkin_envs.tasks.grind.GrindTask`):
+    the joints, the tool position and velocity, the progress, the height samples of the
+    observation, and the reward terms for speed error, gouge depth and action smoothness have
+    gradients almost everywhere (a saturated clip has gradient 0). Material removal is a
+    minimum over the old height and the disc's edge per cell: its gradient flows only through
+    the cells the disc cuts at that step, and is 0 while the disc is above the material. The
+    collision term, termination, success and the counters (collisions, maximum gouge) are
+    piecewise constant: gradient 0.
+    """
+
+    env_class = GrindEnv
