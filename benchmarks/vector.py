@@ -19,6 +19,10 @@ Reacher-v5 in ``DummyVecEnv`` at 64.
 Target (issue 12): PlanarReach's vector env at 4,096 copies at least 50x Reacher's 64-copy
 rate (about 1 M steps/s).
 
+Grind is stepped holding still (zero actions, no time limit), since its resets (a workpiece
+drawn and checked with IK along the path, tens of ms per episode) would be all that is timed;
+its reset cost per episode is printed apart, and it is left out of part 2.
+
 Run: ``PYTHONPATH=src:envs python benchmarks/vector.py`` (``--quick`` for fewer sizes and
 repeats, ``--no-ppo`` to skip part 2, ``--device cuda`` for the GPU path, ``--threads``).
 """
@@ -58,20 +62,36 @@ def peer_stepper() -> Callable[[], None]:
     return run
 
 
-def vector_stepper(env_id: str, n: int, device: str) -> Callable[[], None]:
-    """The torch vector env, torch outputs, no adapter."""
-    envs = gym.make_vec(env_id, num_envs=n, device=device)
+def vector_stepper(env_id: str, n: int, device: str, hold: bool = False) -> Callable[[], None]:
+    """The torch vector env, torch outputs, no adapter.
+
+    ``hold``: zero actions and no time limit, so no episode ends (Grind: its resets draw a
+    workpiece each, checked with IK along the path, and would be all that is timed).
+    """
+    extra: dict[str, Any] = {"max_episode_steps": 10**9} if hold else {}
+    envs = gym.make_vec(env_id, num_envs=n, device=device, **extra)
     envs.reset(seed=0)
     dim = envs.single_action_space.shape[0]
     gen = torch.Generator(device=device).manual_seed(0)
 
     def run() -> None:
         for _ in range(BLOCK):
-            envs.step(torch.rand(n, dim, device=device, generator=gen) * 2 - 1)
+            if hold:
+                envs.step(torch.zeros(n, dim, device=device))
+            else:
+                envs.step(torch.rand(n, dim, device=device, generator=gen) * 2 - 1)
         if device != "cpu":
             torch.cuda.synchronize()
 
     return run
+
+
+def reset_cost(env_id: str, n: int) -> float:
+    """Seconds per episode of one reset of n copies."""
+    envs = gym.make_vec(env_id, num_envs=n)
+    t0 = time.perf_counter()
+    envs.reset(seed=0)
+    return (time.perf_counter() - t0) / n
 
 
 def sb3_stepper(env_id: str, n: int, device: str) -> Callable[[], None]:
@@ -128,13 +148,13 @@ def main() -> None:
     except Exception as exc:  # mujoco or Gymnasium's MuJoCo extras missing
         peer_note = f"{PEER} unavailable ({type(exc).__name__}: {exc})"
     for env_id in ids:
-        for n in sizes:
-            if env_id == "dhkin/Grind-v0" and n > 4096:
-                continue  # (B, 200)-cell height fields: 16,384 copies hold ~100 MB per field
+        grind = env_id == "dhkin/Grind-v0"
+        for n in [1, 64, 256] if grind else sizes:
             name = env_id.removeprefix("dhkin/").removesuffix("-v0")
-            contenders[f"{name} vector N={n}"] = vector_stepper(env_id, n, args.device)
-            copies[f"{name} vector N={n}"] = n
-            if n in (64, 4096):
+            label = f"{name} {'hold' if grind else 'vector'} N={n}"
+            contenders[label] = vector_stepper(env_id, n, args.device, hold=grind)
+            copies[label] = n
+            if n in (64, 4096) and not grind:
                 contenders[f"{name} sb3 N={n}"] = sb3_stepper(env_id, n, args.device)
                 copies[f"{name} sb3 N={n}"] = n
     samples = interleaved(contenders, repeats, min_time=0.1)
@@ -169,6 +189,13 @@ def main() -> None:
             f"PlanarReach vector N=4096 / {PEER} x{PEER_N} steps/s: {r:.1f} "
             f"(target >= 50): {verdict}"
         )
+    if "dhkin/Grind-v0" in ids:
+        per_reset = reset_cost("dhkin/Grind-v0", 16)
+        print(
+            "Grind hold = zero actions, no episode ends (stepping only); a Grind reset draws a "
+            f"workpiece checked with IK along its path: {per_reset * 1e3:.0f}"
+            " ms per episode (16 at once), so random-action Grind rates are set by its resets"
+        )
     if args.device == "cpu":
         print("GPU path: no GPU on this machine (run with --device cuda where one is lent)")
 
@@ -188,6 +215,8 @@ def main() -> None:
     except Exception as exc:
         print(f"{PEER} unavailable for PPO ({type(exc).__name__})")
     for env_id in ids:
+        if env_id == "dhkin/Grind-v0":
+            continue  # its resets dominate (above)
         name = env_id.removeprefix("dhkin/").removesuffix("-v0")
         for n in (64, 1024):
 

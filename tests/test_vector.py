@@ -378,3 +378,19 @@ def test_success_tolerance_is_the_tasks() -> None:
     assert envs.task.success_tolerance == 0.2 == envs.single_env.success_tolerance
     with pytest.raises(InputValueError, match="success_tolerance"):
         envs.success_tolerance = -1.0
+
+
+@pytest.mark.parametrize("numpy", [False, True])
+def test_outputs_are_fresh_arrays(numpy: bool) -> None:
+    """Writing into returned observations or infos leaves the env's state alone."""
+    envs = gym.make_vec("dhkin/PlanarReachGoal-v0", num_envs=3, numpy=numpy)
+    obs, _ = envs.reset(seed=0)
+    goal = _np(obs["desired_goal"]).copy()
+    obs["desired_goal"][:] = 9.0
+    obs, *_, info = envs.step(np.zeros((3, 2), np.float32))
+    np.testing.assert_array_equal(_np(obs["desired_goal"]), goal)
+    obs["desired_goal"][:] = 9.0
+    info["pos_err"][:] = -1.0
+    obs2, *_, info2 = envs.step(np.zeros((3, 2), np.float32))
+    np.testing.assert_array_equal(_np(obs2["desired_goal"]), goal)
+    assert bool((_np(info2["pos_err"]) >= 0).all())

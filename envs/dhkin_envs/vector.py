@@ -269,7 +269,7 @@ class TaskVectorEnv(gym.vector.VectorEnv):
                     self._ended = self._ended.index_fill(0, rows, False)
             self._any_ended = bool(self._ended.any())
             obs = self.task.observe(self._state)
-        return self._out(obs), {}
+        return self._fresh(obs), {}
 
     def step(self, actions: Any) -> tuple[Any, Any, Any, Any, dict[str, Any]]:
         """Advance every copy one step (see the class docstring for autoreset).
@@ -319,7 +319,7 @@ class TaskVectorEnv(gym.vector.VectorEnv):
                 obs = self.task.observe(new)
                 valid = ~ended
                 infos = self._infos(info, valid)
-                infos["final_obs"] = self._out(final_obs)
+                infos["final_obs"] = self._fresh(final_obs)
                 infos["_final_obs"] = self._out(ended)
                 infos["final_info"] = final_info
                 infos["_final_info"] = self._out(ended.clone())
@@ -329,7 +329,13 @@ class TaskVectorEnv(gym.vector.VectorEnv):
                 infos = self._infos(info, valid)
         self._state, self._steps = new, steps
         self._ended, self._any_ended = ended, any_ended
-        return self._out(obs), self._out(reward), self._out(terminated), self._out(truncated), infos
+        return (
+            self._fresh(obs),
+            self._out(reward),
+            self._out(terminated),
+            self._out(truncated),
+            infos,
+        )
 
     def detach_state(self) -> None:
         """Cut the autograd graph: the state keeps its values, gradients stop here."""
@@ -393,6 +399,8 @@ class TaskVectorEnv(gym.vector.VectorEnv):
 
     def _actions(self, actions: Any) -> Any:
         if isinstance(actions, np.ndarray) and actions.dtype.kind in "fiu":
+            if not actions.flags.writeable:
+                actions = actions.copy()  # torch.from_numpy warns on read-only arrays
             actions = torch.from_numpy(np.ascontiguousarray(actions))
         if isinstance(actions, torch.Tensor):
             if not actions.is_complex():
@@ -410,7 +418,7 @@ class TaskVectorEnv(gym.vector.VectorEnv):
                 if valid is None
                 else valid.clone()
             )
-            out[key] = self._out(value)
+            out[key] = self._fresh(value)
             out["_" + key] = self._out(mask)
         return out
 
@@ -420,6 +428,12 @@ class TaskVectorEnv(gym.vector.VectorEnv):
         if self.numpy:
             return x.detach().cpu().numpy()
         return x
+
+    def _fresh(self, x: Any) -> Any:
+        """``_out`` of a copy: a task may hand out its state's own tensors (goals, counters)."""
+        if isinstance(x, dict):
+            return {k: self._fresh(v) for k, v in x.items()}
+        return self._out(x.clone())
 
 
 class _RegisteredVectorEnv(TaskVectorEnv):
