@@ -394,3 +394,19 @@ def test_outputs_are_fresh_arrays(numpy: bool) -> None:
     obs2, *_, info2 = envs.step(np.zeros((3, 2), np.float32))
     np.testing.assert_array_equal(_np(obs2["desired_goal"]), goal)
     assert bool((_np(info2["pos_err"]) >= 0).all())
+
+
+@pytest.mark.parametrize("env_id", ["dhkin/PlanarReach-v0", "dhkin/PumaReach-v0"])
+def test_render_gives_one_frame_per_copy(env_id: str) -> None:
+    envs = gym.make_vec(env_id, num_envs=3, render_mode="rgb_array")
+    envs.reset(seed=0)
+    frames = envs.render()
+    assert frames is not None and len(frames) == 3
+    for f in frames:
+        assert f.dtype == np.uint8 and f.ndim == 3 and f.shape[2] == 3
+    assert not np.array_equal(frames[0], frames[1])  # different arms and goals
+    single = gym.make(env_id, render_mode="rgb_array")
+    single.reset(seed=1)  # copy 1 is seeded 0 + 1
+    np.testing.assert_array_equal(frames[1], single.render())
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert gym.make_vec(env_id, num_envs=2).render() is None

@@ -1,7 +1,8 @@
 """Batched-state helpers of the vector env: partial resets and cutting the autograd graph.
 
 A task's :class:`~dhkin_envs.tasks.State` holds, besides the namespace, the robot and the joint
-limits, arrays with the batch first, ``(B, ...)`` (the contract of :mod:`dhkin_envs.tasks._base`).
+limits, arrays with the batch first, ``(B, ...)`` (the contract of :mod:`dhkin_envs.tasks._base`),
+or None for an optional field the task leaves unused.
 These helpers work on any such state without knowing the task: :func:`put_rows` writes the
 episodes a partial reset drew into rows of the batch, :func:`detached` cuts the graph.
 """
@@ -48,6 +49,8 @@ def put_rows(task: Task, state: State, rows: torch.Tensor, fresh: State) -> Stat
     changes: dict[str, Any] = {}
     for name in batch_fields(state):
         old, new = getattr(state, name), getattr(fresh, name)
+        if old is None and new is None:
+            continue  # an optional field the task does not use (e.g. rotations without goals)
         if not (isinstance(old, torch.Tensor) and old.ndim >= 1 and old.shape[0] == B):
             raise InputValueError(
                 f"{type(state).__name__}.{name}: expected a (B, ...) tensor with B = {B} "

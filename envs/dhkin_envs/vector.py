@@ -32,7 +32,7 @@ from gymnasium.vector.utils import batch_space
 from dhkin.errors import InputShapeError, InputValueError
 
 from ._batch import detached, put_rows
-from ._single import TaskEnv, render_state
+from ._single import TaskEnv
 from ._xp import Array, TorchNamespace
 from .grind import GrindEnv
 from .reach import PlanarReachEnv, PlanarReachGoalEnv, PumaReachEnv, PumaReachGoalEnv
@@ -342,12 +342,18 @@ class TaskVectorEnv(gym.vector.VectorEnv):
         self._state = detached(self.state)
 
     def render(self) -> tuple[np.ndarray, ...] | None:
-        """One RGB frame (H, W, 3) uint8 per copy, with ``render_mode="rgb_array"``."""
+        """One RGB frame (H, W, 3) uint8 per copy, with ``render_mode="rgb_array"``.
+
+        The frames show each copy's arm and goal (or workpiece); unlike the single env's they
+        draw no tool trail (the vector env keeps no per-copy history).
+        """
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
             return None
+        from .render import render_frame
+
         state = self.state
-        return tuple(render_state(self.task, state, i) for i in range(self.num_envs))
+        return tuple(render_frame(self.task.render_scene(state, i)) for i in range(self.num_envs))
 
     def close_extras(self, **kwargs: Any) -> None:
         """Drop the state (nothing else to release)."""
