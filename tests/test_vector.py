@@ -195,6 +195,8 @@ CASES = [
             "max_episode_steps": 8,
             "terminate_on_success": True,
             "success_tolerance": 0.4,
+            "orientation": True,
+            "rotation_tolerance": 2.5,
             "robot_randomization": {"a": 0.01, "alpha": 0.01},
         },
     ),
