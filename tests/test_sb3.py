@@ -81,6 +81,7 @@ def test_same_step_autoreset_matches_dummy_vec_env(env_id: str, kwargs: dict[str
         obs_r, rew_r, done_r, infos_r = ref.step(a)
         _close(obs, obs_r)
         _close(rew, rew_r)
+        _close(rew, rew_r)
         assert rew.dtype == np.float32 and done.dtype == np.bool_
         np.testing.assert_array_equal(done, done_r)
         for i in range(N):
@@ -220,3 +221,35 @@ def test_sb3_algorithms_learn_a_few_hundred_steps(algo: str, tmp_path: Path) -> 
     assert all(ep["l"] == 20 for ep in model.ep_info_buffer)
     after = list(model.policy.parameters())
     assert any(not torch.equal(b, a.detach()) for b, a in zip(before, after, strict=True))
+
+
+def test_works_over_gymnasiums_sync_vector_env_too() -> None:
+    """final_obs as Gymnasium's object array of rows (SyncVectorEnv in SAME_STEP mode)."""
+    kwargs = {"max_episode_steps": 4}
+    sync = gym.make_vec(
+        "dhkin/PlanarReachGoal-v0",
+        num_envs=3,
+        vectorization_mode="sync",
+        vector_kwargs={"autoreset_mode": SAME},
+        **kwargs,
+    )
+    ours, ref = (
+        SB3VecEnv(sync),
+        DummyVecEnv([lambda: gym.make("dhkin/PlanarReachGoal-v0", **kwargs) for _ in range(3)]),
+    )
+    ours.seed(2)
+    ref.seed(2)
+    _close(ours.reset(), ref.reset())
+    for _ in range(9):
+        a = np.full((3, 2), 0.4, np.float32)
+        obs, rew, done, infos = ours.step(a)
+        obs_r, rew_r, done_r, infos_r = ref.step(a)
+        _close(obs, obs_r)
+        _close(rew, rew_r)
+        np.testing.assert_array_equal(done, done_r)
+        for i in np.flatnonzero(done):
+            _close(infos[i]["terminal_observation"], infos_r[i]["terminal_observation"])
+            assert (
+                infos[i]["TimeLimit.truncated"]
+                and infos[i]["is_success"] == (infos_r[i]["is_success"])
+            )
