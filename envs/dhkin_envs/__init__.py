@@ -29,21 +29,33 @@ from .render import PlanarScene as PlanarScene
 from .render import SpatialScene as SpatialScene
 from .render import record as record
 from .render import render_frame as render_frame
+from .vector import GrindVectorEnv as GrindVectorEnv
+from .vector import PlanarReachGoalVectorEnv as PlanarReachGoalVectorEnv
+from .vector import PlanarReachVectorEnv as PlanarReachVectorEnv
+from .vector import PumaReachGoalVectorEnv as PumaReachGoalVectorEnv
+from .vector import PumaReachVectorEnv as PumaReachVectorEnv
+from .vector import TaskVectorEnv as TaskVectorEnv
 
 __all__ = [
     "ENV_IDS",
     "AnalyticIKController",
     "Controller",
     "GrindEnv",
+    "GrindVectorEnv",
     "NumericIKController",
     "PlanarReachEnv",
     "PlanarReachGoalEnv",
+    "PlanarReachGoalVectorEnv",
+    "PlanarReachVectorEnv",
     "PlanarScene",
     "PumaReachEnv",
     "PumaReachGoalEnv",
+    "PumaReachGoalVectorEnv",
+    "PumaReachVectorEnv",
     "ResolvedRateController",
     "SpatialScene",
     "TaskEnv",
+    "TaskVectorEnv",
     "record",
     "render_frame",
     "tasks",
