@@ -27,12 +27,7 @@ from dhkin_envs.sb3 import SB3VecEnv
 SAME = AutoresetMode.SAME_STEP
 
 
-@pytest.fixture(autouse=True)
-def _one_thread() -> Any:
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_thread")  # small ops: threads only contend
 
 
 def _adapter(env_id: str, n: int, **kwargs: Any) -> SB3VecEnv:

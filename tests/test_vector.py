@@ -25,12 +25,7 @@ IDS = dhkin_envs.ENV_IDS
 REACH_IDS = [i for i in IDS if "Reach" in i]
 
 
-@pytest.fixture(autouse=True)
-def _one_thread() -> Any:
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)  # a few hundred small ops: threads only add contention here
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_thread")  # small ops: threads only contend
 
 
 def _np(x: Any) -> Any:

@@ -15,13 +15,7 @@ import torch
 
 from dhkin_envs import vector
 
-
-@pytest.fixture(autouse=True)
-def _one_thread() -> Any:
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_thread")  # small ops: threads only contend
 
 
 def _episode_return(envs: Any, seed: int, margins: list[float] | None = None):  # type: ignore[no-untyped-def]

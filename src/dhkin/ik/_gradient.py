@@ -28,7 +28,7 @@ import torch
 
 from .._checks import as_float_tensor, check_float_dtype, check_last_dims, check_rigid
 from ..errors import InputShapeError, InputValueError
-from ._errors import reported_errors
+from ._errors import judged, within_tolerance
 from ._gradient_adam import adam
 from ._gradient_lm import TABLE, LMProblem, SeedTable, lm
 from ._losses import (
@@ -369,13 +369,11 @@ def _run(
             pos_err, rot_err = nan, nan.clone()
             success = torch.zeros(M, dtype=torch.bool, device=device)
         else:
-            pg = goal_cols[:3].t()
-            Rg = goal_cols[3:].t().reshape(M, 3, 3) if full else T[:, :3, :3]
-            pos_err, rot_err = reported_errors(T, pg, Rg)
-            success = pos_err <= pos_tol
-            if full:
-                success = success & (rot_err <= rot_tol)
-            success = success & robot.within_limits(best_q)
+            Rg = goal_cols[3:].t().reshape(M, 3, 3) if full else None
+            return judged(
+                robot, best_q, T, goal_cols[:3].t(), Rg,
+                pos_tol=pos_tol, rot_tol=rot_tol, iterations=best_it, batch=batch,
+            )  # fmt: skip
     return IKResult(
         q=best_q.reshape(*batch, n),
         success=success.reshape(batch),
@@ -400,10 +398,5 @@ def _errors_ok(
 ) -> torch.Tensor:
     """Whether poses T (M, 4, 4) are within tolerance of goal columns (3 or 12, M), (M,)."""
     M = goal.shape[1]
-    pg = goal[:3].t()
-    Rg = goal[3:].t().reshape(M, 3, 3) if full else T[:, :3, :3]
-    pos_err, rot_err = reported_errors(T, pg.to(T), Rg.to(T))
-    ok = pos_err <= pos_tol
-    if full:
-        ok = ok & (rot_err <= rot_tol)
-    return ok
+    Rg = goal[3:].t().reshape(M, 3, 3).to(T) if full else None
+    return within_tolerance(T, goal[:3].t().to(T), Rg, pos_tol=pos_tol, rot_tol=rot_tol)[0]

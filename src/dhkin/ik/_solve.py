@@ -34,7 +34,7 @@ import torch
 from .._checks import as_float_tensor, check_last_dims, check_rigid
 from ..errors import InputShapeError, InputValueError
 from ..jacobian import jacobian_pose_batch_last
-from ._errors import reported_errors
+from ._errors import judged
 from ._result import IKResult
 
 if TYPE_CHECKING:
@@ -431,20 +431,11 @@ def solve(
         # ---- report with FK of the returned q
         qo = q_out.t()
         T = robot.fk(qo, check=False)
-        pgr = goal[:3].t()
-        R_ref = goal[3:].t().reshape(M, 3, 3) if full else T[:, :3, :3]
-        pos_err, rot_err = reported_errors(T, pgr, R_ref)
-        ok = pos_err <= pos_tol
-        if full:
-            ok = ok & (rot_err <= rot_tol)
-        ok = ok & robot.within_limits(qo)
-    return IKResult(
-        q=qo.reshape(*batch, n),
-        success=ok.reshape(batch),
-        pos_err=pos_err.reshape(batch),
-        rot_err=rot_err.reshape(batch),
-        iterations=iters.reshape(batch),
-    )
+        R_goal = goal[3:].t().reshape(M, 3, 3) if full else None
+        return judged(
+            robot, qo, T, goal[:3].t(), R_goal,
+            pos_tol=pos_tol, rot_tol=rot_tol, iterations=iters, batch=batch,
+        )  # fmt: skip
 
 
 @contextlib.contextmanager
