@@ -400,3 +400,32 @@ def test_scene_shows_the_arm_workpiece_and_material():
     scene = env.task.render_scene(env.state)
     np.testing.assert_array_equal(scene.material, env.state.heights[0, :k])
     assert scene.disc_radius == DISC_RADIUS and scene.workpiece.shape == (k, 2)
+
+
+def test_each_episode_is_limited_by_its_own_path_length() -> None:
+    # the rule: the path's length over the slowest v* (0.02 m/s), plus 50%, at dt 0.02 s
+    import math
+
+    import gymnasium as gym
+    import torch
+
+    lengths, counts = [], []
+    for seed in (0, 2):
+        env = gym.make("dhkin/Grind-v0")
+        env.reset(seed=seed)
+        length = float(env.unwrapped.state.length[0])  # type: ignore[attr-defined]
+        n, truncated = 0, False
+        while not truncated:
+            _, _, terminated, truncated, _ = env.step(np.zeros(2, dtype=np.float32))
+            assert not terminated  # holding still never reaches B
+            n += 1
+        lengths.append(length)
+        counts.append(n)
+        assert n == math.ceil(1.5 * length / 0.02 / 0.02) < 750
+    assert counts[0] != counts[1]  # not one limit for all
+    with torch.no_grad():
+        envs = gym.make_vec("dhkin/Grind-v0", num_envs=1, dtype=torch.float64)
+        envs.reset(seed=0)
+        for k in range(counts[0]):
+            *_, trunc, _ = envs.step(torch.zeros(1, 2, dtype=torch.float64))
+            assert bool(trunc[0]) == (k == counts[0] - 1)

@@ -154,6 +154,21 @@ def test_attributes_methods_and_wrappers() -> None:
     assert rewards == {-1.0, 0.0}
 
 
+@pytest.mark.parametrize("orientation", [False, True])
+def test_dense_compute_reward_is_exactly_the_step_reward(orientation: bool) -> None:
+    env = _adapter("dhkin/PumaReachGoal-v0", 256, reward_type="dense", orientation=orientation)
+    env.reset()
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        obs, rew, _, _ = env.step(rng.uniform(-1, 1, (256, 6)).astype(np.float32))
+        out = env.env_method(
+            "compute_reward", obs["achieved_goal"], obs["desired_goal"], [{}] * 256, indices=[0]
+        )
+        assert out[0].dtype == rew.dtype == np.float32
+        np.testing.assert_array_equal(out[0], rew)  # bit for bit, not to rounding
+        assert len(set(rew.tolist())) > 200  # dense: real distances, not -1/0
+
+
 def test_vec_monitor_and_vec_normalize() -> None:
     raw = _adapter("dhkin/PlanarReach-v0", 4, max_episode_steps=10)
     env = VecNormalize(VecMonitor(raw), norm_reward=True)

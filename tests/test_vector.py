@@ -59,12 +59,9 @@ def test_make_vec_uses_the_vector_entry_point(env_id: str) -> None:
     sync = gym.make_vec(env_id, num_envs=2, vectorization_mode="sync")
     assert isinstance(sync, gym.vector.SyncVectorEnv)
     obs, _ = sync.reset(seed=0)
-    assert (
-        sync.single_observation_space.contains(
-            obs if not isinstance(obs, dict) else {k: v[0] for k, v in obs.items()}
-        )
-        or obs.shape[0] == 2
-    )
+    assert sync.observation_space.contains(obs)  # the classic path still works
+    assert sync.single_observation_space == envs.single_observation_space
+    assert sync.single_action_space == envs.single_action_space
 
 
 def test_single_env_kwargs_and_vector_kwargs() -> None:

@@ -47,6 +47,7 @@ class TaskEnv(gym.Env):
         self.observation_space = task.observation_space()
         self.action_space = task.action_space()
         self._state: State | None = None
+        self._steps = 0  # steps of the current episode (per-episode time limits)
         self._trail: list[np.ndarray] = []  # tool points of the episode, kept when rendering
 
     # -- tolerance overrides for evaluation -------------------------------------------------
@@ -82,6 +83,7 @@ class TaskEnv(gym.Env):
         if options:
             raise InputValueError(f"options: this env takes none, got {sorted(options)}")
         self._state = self.task.reset([self.np_random], NUMPY)
+        self._steps = 0
         if self.render_mode is not None:
             self._trail = [self.task.trail_point(self._state)]
         return self._observation(self._state), {}
@@ -90,20 +92,24 @@ class TaskEnv(gym.Env):
         """Advance one step; a bad action raises a named error and changes nothing.
 
         Returns:
-            ``(obs, reward, terminated, truncated, info)``; ``truncated`` is always False here
-            (the ``TimeLimit`` wrapper sets it); ``info`` holds Python scalars.
+            ``(obs, reward, terminated, truncated, info)``; ``truncated`` is set here only by
+            the task's per-episode :meth:`~dhkin_envs.tasks.Task.time_limit` (the ``TimeLimit``
+            wrapper sets it at ``max_episode_steps``); ``info`` holds Python scalars.
         """
         state = self.state
         a = validate_action(NUMPY, action, 1, self.task.n, single=True)
         new, reward, terminated, info = self.task.transition(state, a)
         self._state = new
+        self._steps += 1
+        limit = self.task.time_limit(new)
+        truncated = limit is not None and self._steps >= float(limit[0])
         if self.render_mode is not None:
             self._trail.append(self.task.trail_point(new))
         return (
             self._observation(new),
             float(reward[0]),
             bool(terminated[0]),
-            False,
+            truncated,
             {k: v[0].item() for k, v in info.items()},
         )
 

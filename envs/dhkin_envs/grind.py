@@ -83,7 +83,8 @@ class GrindEnv(TaskEnv):
 
     ## Episode End
     Terminates when the disc centre's foot passes B (progress s >= 1), or at a collision (a
-    failure). Truncation after 750 steps (the longest path at the slowest v*, plus 50%).
+    failure). Truncation at the episode's own limit: its path's length over the slowest v*
+    (0.02 m/s), plus 50% (375 to 750 steps; 750 is the registered limit).
     Success, judged at the end: B reached, at least 95% of the layer's area between A and B
     removed, no gouge (nothing cut more than ``success_tolerance`` = 0.5 mm below the profile)
     and no collision. ``info`` at every step: ``is_success``, ``pos_err`` (distance of the disc

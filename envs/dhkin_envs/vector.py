@@ -297,6 +297,9 @@ class TaskVectorEnv(gym.vector.VectorEnv):
             new, reward, terminated, info = self.task.step(state, a)
             steps = self._steps + 1
             truncated = steps >= self.max_episode_steps
+            limit = self.task.time_limit(new)  # per-episode limits, where the task has them
+            if limit is not None:
+                truncated = truncated | (steps >= limit)
             valid: torch.Tensor | None = None  # rows whose infos are this step's
             if mode == AutoresetMode.NEXT_STEP and self._any_ended:
                 rows = torch.nonzero(self._ended).flatten()
@@ -483,23 +486,28 @@ class _GoalVectorEnv(_RegisteredVectorEnv):
     def compute_reward(self, achieved_goal: Any, desired_goal: Any, info: Any) -> Any:
         """The goal envs' reward of (..., g) goal vectors (HER relabelling).
 
-        NumPy input gives the single env's ``compute_reward`` (a NumPy float array, exactly the
-        step reward for the goals the observations hand out); torch input gives a tensor in
-        its dtype, differentiable where the reward is (``reward_type="dense"``).
+        Computed by the same torch kernel, dtype and device as the step reward, so for the
+        goals the observations hand out it is exactly the step reward. NumPy input (SB3's
+        ``HerReplayBuffer``) gives a NumPy float array; torch input gives a tensor,
+        differentiable where the reward is (``reward_type="dense"``).
         """
-        if isinstance(achieved_goal, torch.Tensor) or isinstance(desired_goal, torch.Tensor):
-            a = torch.as_tensor(achieved_goal)
-            d = torch.as_tensor(desired_goal, dtype=a.dtype, device=a.device)
-            g = self.task.goal_dim
-            if a.shape[-1:] != (g,) or d.shape[-1:] != (g,):
-                raise InputValueError(
-                    f"achieved_goal, desired_goal: expected shape (..., {g}), got "
-                    f"{tuple(a.shape)} and {tuple(d.shape)}"
-                )
-            xp = TorchNamespace(a.dtype, a.device)
-            return self.task.goal_reward(xp, a, d)
-        single: Any = self.single_env
-        return single.compute_reward(achieved_goal, desired_goal, info)
+        del info
+        as_numpy = not (
+            isinstance(achieved_goal, torch.Tensor) or isinstance(desired_goal, torch.Tensor)
+        )
+        a = torch.as_tensor(np.asarray(achieved_goal) if as_numpy else achieved_goal)
+        if not a.is_floating_point():
+            a = a.to(torch.float64)
+        a = a.to(device=self.device)
+        d = torch.as_tensor(desired_goal, dtype=a.dtype, device=a.device)
+        g = self.task.goal_dim
+        if a.shape[-1:] != (g,) or d.shape[-1:] != (g,):
+            raise InputValueError(
+                f"achieved_goal, desired_goal: expected shape (..., {g}), got "
+                f"{tuple(a.shape)} and {tuple(d.shape)}"
+            )
+        r = self.task.goal_reward(TorchNamespace(a.dtype, a.device), a, d)
+        return r.detach().cpu().numpy() if as_numpy else r
 
 
 class PlanarReachVectorEnv(_RegisteredVectorEnv):

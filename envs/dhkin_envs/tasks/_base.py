@@ -322,6 +322,16 @@ class Task(abc.ABC):
         Python scalar, the vector env per copy.
         """
 
+    def time_limit(self, state: State) -> Array | None:
+        """Per-episode time limits, (B,) steps (float), or None for the registered one alone.
+
+        An episode is truncated once its step count reaches its limit (and always at
+        ``max_episode_steps``). Both views apply it: :class:`~dhkin_envs.TaskEnv` and the
+        vector env.
+        """
+        del state
+        return None
+
     @abc.abstractmethod
     def observe(self, state: State) -> Array | dict[str, Array]:
         """Observations, (B, obs_dim) (or a dict of (B, k) arrays) in the state's dtype."""

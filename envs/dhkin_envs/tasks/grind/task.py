@@ -55,7 +55,9 @@ MAX_TARGET_SPEED = 0.10
 DT = 0.02
 """Control period, s."""
 MAX_STEPS = round(1.5 * material.MAX_LENGTH / MIN_TARGET_SPEED / DT)
-"""Time limit: the longest path at the slowest speed, plus 50% (750 steps)."""
+"""Registered time limit: the longest path at the slowest speed, plus 50% (750 steps). Each
+episode's own limit is its path's length at the slowest speed, plus 50%
+(:meth:`GrindTask.time_limit`)."""
 GOUGE_TOLERANCE = 0.0005
 """Deepest cut below the profile that is not a gouge, m."""
 MIN_REMOVED = 0.95
@@ -409,6 +411,11 @@ class GrindTask(Task):
         for key, value in terms.items():
             info[f"reward_{key}"] = value
         return Transition(new, reward, terminated, info)
+
+    def time_limit(self, state: State) -> Array:
+        """This episode's limit: its path's length over the slowest v*, plus 50%, (B,) steps."""
+        assert isinstance(state, GrindState)
+        return state.length * (1.5 / (MIN_TARGET_SPEED * DT))
 
     def observe(self, state: State) -> Array | dict[str, Array]:
         """The flat observation (B, 35), laid out as :data:`OBS_LAYOUT`.
