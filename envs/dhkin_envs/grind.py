@@ -44,7 +44,7 @@ class GrindEnv(TaskEnv):
     | 1   | elbow velocity / qdlim       | -1  | 1   | 1    |
 
     ## Observation Space
-    ``Box(-inf, inf, (35,), float32)``:
+    ``Box((35,), float32)``, bounded per entry (joint limits, reach, 10 m/s, [0, 1] for progress):
 
     | Num   | Observation                                                    | Unit |
     |-------|----------------------------------------------------------------|------|

@@ -90,7 +90,8 @@ class PlanarReachEnv(_ReachEnv):
     | 1   | elbow velocity / qdlim       | -1  | 1   | 1         |
 
     ## Observation Space
-    ``Box(-inf, inf, (12,), float32)`` (3n + 6 for an n-joint planar arm):
+    ``Box((12,), float32)`` (3n + 6 for an n-joint planar arm), bounded: 1 for cos, sin and
+    actions, the reach (1.1 m) for points, twice it for differences:
 
     | Num    | Observation                      | Unit |
     |--------|----------------------------------|------|
@@ -182,7 +183,8 @@ class PumaReachEnv(_ReachEnv):
     | 0-5 | joint i velocity / qdlim_i | -1  | 1   | 1    |
 
     ## Observation Space
-    ``Box(-inf, inf, (27,), float32)``, or ``(39,)`` with ``orientation=True``:
+    ``Box((27,), float32)``, or ``(39,)`` with ``orientation=True``, bounded (1 for cos, sin,
+    actions and rotation columns, the reach for points):
 
     | Num   | Observation                                        | Unit |
     |-------|----------------------------------------------------|------|
