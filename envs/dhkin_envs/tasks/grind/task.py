@@ -334,7 +334,6 @@ class GrindTask(Task):
         """Move, cut, check collisions and gouges, reward (see the env's docstring)."""
         assert isinstance(state, GrindState)
         xp = state.xp
-        action = xp.clip(action, -1.0, 1.0)
         q, qd = self.move(state, action)
         origins, tool = self._frames(xp, state.robot, q)
         prof, cells = state.profile, state.cells
