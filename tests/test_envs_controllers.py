@@ -68,6 +68,7 @@ IDS = [f"{i.split('/')[1]}{'-orientation' if k else ''}" for i, k in CASES]
 @pytest.mark.parametrize("cls", [AnalyticIKController, NumericIKController])
 @pytest.mark.parametrize(("env_id", "kwargs"), CASES, ids=IDS)
 def test_success_rate_500_episodes(env_id: str, kwargs: dict[str, Any], cls: Controller) -> None:
+    # 500 episodes in one batch; measured 0.5-3.6 s per case (12 cases) on the shared 2 cores
     assert success_rate(env_id, cls, 500, **kwargs) >= 0.99
 
 
