@@ -215,14 +215,18 @@ def main() -> None:
     except Exception as exc:
         print(f"{PEER} unavailable for PPO ({type(exc).__name__})")
     for env_id in ids:
-        if env_id == "dhkin/Grind-v0":
-            continue  # its resets dominate (above)
         name = env_id.removeprefix("dhkin/").removesuffix("-v0")
-        for n in (64, 1024):
+        grind = env_id == "dhkin/Grind-v0"
+        # Grind: random exploration collides within a few steps, so its PPO rate is mostly
+        # resets (a workpiece draw each); accel_limit=True keeps episodes a little longer
+        for n in (64,) if grind else (64, 1024):
+            extra = {"accel_limit": True} if grind else {}
 
-            def make(env_id: str = env_id, n: int = n) -> Any:
+            def make(env_id: str = env_id, n: int = n, extra: dict[str, Any] = extra) -> Any:
                 return SB3VecEnv(
-                    gym.make_vec(env_id, num_envs=n, autoreset_mode=same, device=args.device)
+                    gym.make_vec(
+                        env_id, num_envs=n, autoreset_mode=same, device=args.device, **extra
+                    )
                 )
 
             runs[f"{name} SB3VecEnv N={n}"] = (make, n)
