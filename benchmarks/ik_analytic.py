@@ -34,6 +34,7 @@ from collections.abc import Callable
 import torch
 
 import dhkin
+from _robots import random_q
 from dhkin._checks import check_rigid
 from dhkin.ik._analytic import analytic
 
@@ -79,10 +80,7 @@ def puma560_corke(limits: bool) -> dhkin.DHRobot:
 
 def targets(robot: dhkin.DHRobot, batch: int, seed: int = 0) -> torch.Tensor:
     """Reachable float64 targets: FK of uniform configurations inside the limits."""
-    gen = torch.Generator().manual_seed(seed)
-    lim = robot.qlim.clamp(-math.pi, math.pi)
-    u = torch.rand(batch, robot.n, generator=gen, dtype=torch.float64)
-    return robot.fk(lim[:, 0] + u * (lim[:, 1] - lim[:, 0]))
+    return robot.fk(random_q(robot, batch, seed=seed))
 
 
 def rtb_ur5_per_target(T: torch.Tensor, n: int) -> tuple[float, float]:

@@ -584,6 +584,35 @@ def test_ik_path_reports_exactly_the_unreachable_samples_of_a_puma_line() -> Non
     assert not bool((res.jump & res.reached & torch.roll(res.reached, 1, -1)).any())
 
 
+def test_ik_path_gives_up_on_unreachable_samples_at_the_cost_of_one_batched_solve(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # the slow case was per-sample retries; count what each solve call is given
+    import dhkin.ik._solve as solve_module
+
+    puma = dhkin.load_robot("puma560")
+    down = rotx(torch.tensor(math.pi, dtype=F64))
+    A = pose(down, [0.45, -0.20, -0.10])
+    tr = cartesian_trajectory(line(A, pose(down, [1.41, -0.20, -0.10])), 60, duration=2.0)
+    reachable = dhkin.ik.analytic(puma, tr.pose).valid.any(dim=-1)
+    unreachable = int((~reachable).sum())
+    assert unreachable > 20
+    calls: list[int] = []
+    real = solve_module.solve
+
+    def counting(robot: Any, T_goal: Any = None, **kw: Any) -> Any:
+        calls.append(int(T_goal.reshape(-1, 4, 4).shape[0]))
+        return real(robot, T_goal, **kw)
+
+    monkeypatch.setattr(solve_module, "solve", counting)
+    res = ik_path(puma, tr, generator=torch.Generator().manual_seed(1))
+    torch.testing.assert_close(res.reached, reachable, rtol=0, atol=0)
+    # one batched solve of all 60, one per reachable sample (warm-started), one batched retry
+    assert calls[0] == 60
+    assert len(calls) <= 1 + int(reachable.sum()) + 1
+    assert sum(calls) <= 60 + int(reachable.sum()) + unreachable
+
+
 # --------------------------------------------------------------------- goals must be rigid
 
 
