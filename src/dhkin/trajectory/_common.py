@@ -6,7 +6,7 @@ import math
 
 import torch
 
-from .._checks import as_float_tensor, check_finite
+from .._checks import as_float_tensor, check_finite, check_float_dtype
 from ..errors import InputDTypeError, InputShapeError, InputValueError
 
 __all__ = [
@@ -31,10 +31,7 @@ def as_like(x: object, name: str, *, like: Tensor, check: bool = True) -> Tensor
     dtype, which would round a float64 value to float32 first).
     """
     if isinstance(x, torch.Tensor):
-        if not x.is_floating_point():
-            raise InputDTypeError(
-                f"{name}: expected a floating-point tensor (float32 or float64), got {x.dtype}"
-            )
+        check_float_dtype(x.dtype, name)  # the one dtype rule (float32 or float64)
         t = x.to(dtype=like.dtype, device=like.device)
     else:
         try:
