@@ -651,6 +651,15 @@ def _check_env(cfg: TrainConfig) -> None:
                     f"{src}: replay_buffer_class: HerReplayBuffer needs a goal env "
                     f"(dict observations, compute_reward); {cfg.env_id} is not one"
                 )
+            steps = env.spec.max_episode_steps if env.spec is not None else None
+            first_episode = cfg.n_envs * (steps or 0)
+            starts = cfg.hyperparams.get("learning_starts", 100)
+            if starts < first_episode:
+                raise ConfigError(
+                    f"{src}: learning_starts: HerReplayBuffer samples only after the first "
+                    f"episodes end: expected >= n_envs x max_episode_steps = {first_episode}, "
+                    f"got {starts}"
+                )
         policy = cfg.hyperparams.get("policy")
         if isinstance(env.observation_space, gym.spaces.Dict) and policy == "MlpPolicy":
             raise ConfigError(

@@ -11,7 +11,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ._lookup import algorithm_class
+from ._lookup import OFF_POLICY, algorithm_class
 from .config import ConfigError
 from .run import RunDir
 
@@ -98,7 +98,17 @@ def load_policy(run_dir: str | Path, which: Which = "best") -> RunPolicy:
         raise ConfigError(f"{run.path}: which: expected 'best' or 'last', got {which!r}")
     if folder is None:
         raise ConfigError(f"{run.path}: checkpoints: the run holds no model yet")
-    model = algorithm_class(algo).load(folder / "model.zip", device="cpu")
+    custom: dict[str, Any] = {}
+    if algo in OFF_POLICY:  # for inference: no HER env, no replay memory
+        from stable_baselines3.common.buffers import DictReplayBuffer, ReplayBuffer
+
+        dict_obs = run.read_config().get("replay_buffer_class") == "HerReplayBuffer"
+        custom = {
+            "replay_buffer_class": DictReplayBuffer if dict_obs else ReplayBuffer,
+            "replay_buffer_kwargs": {},
+            "buffer_size": 1,
+        }
+    model = algorithm_class(algo).load(folder / "model.zip", device="cpu", custom_objects=custom)
     normalizer = None
     vn = folder / "vecnormalize.pkl"
     if vn.is_file():
