@@ -14,8 +14,14 @@ from scipy.spatial.transform import Rotation
 
 import dhkin
 import dhkin_envs
-from dhkin_envs._xp import NUMPY, TorchNamespace
-from dhkin_envs.tasks import ReachGoalTask, ReachTask, integrate_joints, rotation_error
+from dhkin_envs._xp import NUMPY, TorchNamespace, _on_floats
+from dhkin_envs.tasks import (
+    ReachGoalTask,
+    ReachTask,
+    integrate_joints,
+    rotation_error,
+    rotation_matrix,
+)
 
 
 def rngs(*seeds: int) -> list[np.random.Generator]:
@@ -119,13 +125,19 @@ def test_rotation_error_matches_scipy() -> None:
     ma, mb = Ra.as_matrix(), Rb.as_matrix()
     a6 = np.concatenate([ma[:, :, 0], ma[:, :, 1]], -1)
     b6 = np.concatenate([mb[:, :, 0], mb[:, :, 1]], -1)
-    np.testing.assert_allclose(
-        rotation_error(NUMPY, a6, b6), (Ra.inv() * Rb).magnitude(), atol=1e-9
-    )
-    np.testing.assert_allclose(rotation_error(NUMPY, a6, a6), 0.0, atol=1e-7)
+    expect = (Ra.inv() * Rb).magnitude()
+    np.testing.assert_allclose(rotation_error(NUMPY, ma, mb), expect, atol=1e-9)
+    np.testing.assert_allclose(rotation_matrix(NUMPY, a6), ma, atol=1e-12)
+    task = ReachTask("puma560", planar=False, orientation=True)
+    goal_a = np.concatenate([np.zeros((64, 3)), a6], -1)
+    goal_b = np.concatenate([np.ones((64, 3)), b6], -1)
+    pos, rot = task.errors(NUMPY, goal_a, goal_b)
+    np.testing.assert_allclose(rot, expect, atol=1e-9)
+    np.testing.assert_allclose(pos, np.sqrt(3.0), atol=1e-12)
+    np.testing.assert_allclose(rotation_error(NUMPY, ma, ma), 0.0, atol=1e-7)
     t = TorchNamespace(torch.float64)
-    x = torch.from_numpy(a6).requires_grad_()
-    err = rotation_error(t, x, torch.from_numpy(a6))  # at the zero angle
+    x = torch.from_numpy(ma).requires_grad_()
+    err = rotation_error(t, x, torch.from_numpy(ma))  # at the zero angle
     err.sum().backward()
     assert torch.isfinite(x.grad).all()
 
@@ -188,6 +200,8 @@ def test_numpy_float_path_equals_dhkin() -> None:
         assert np.array_equal(NUMPY.fk(robot, q), robot.fk(qt).numpy())
         assert np.array_equal(NUMPY.fk_all(robot, q), robot.fk_all(qt).numpy())
         assert np.array_equal(NUMPY.jacobian(robot, q), robot.jacobian(qt).numpy())
+        # the fast path is taken (dhkin's chain still offers its float programs)
+        assert _on_floats(robot, "fk", q, (1, 4, 4)) is not None
 
 
 def test_goal_reward_exact_and_vectorised() -> None:
@@ -234,3 +248,27 @@ def test_torch_step_is_differentiable() -> None:
         total = total + r.sum()
     total.backward()
     assert a.grad is not None and torch.isfinite(a.grad).all() and a.grad.abs().sum() > 0
+
+
+def test_goal_task_on_torch_float32_rewards_its_observed_goals() -> None:
+    task = ReachGoalTask("puma560", planar=False, orientation=True, reward_type="dense")
+    xp = TorchNamespace(torch.float32)
+    s = task.reset(rngs(0, 1, 2, 3), xp)
+    s, r, _, _ = task.step(s, torch.full((4, 6), 0.3))
+    obs = task.observe(s)
+    assert obs["achieved_goal"].dtype == torch.float32 and r.dtype == torch.float32
+    again = task.goal_reward(xp, obs["achieved_goal"], obs["desired_goal"])
+    assert torch.equal(r, again)
+
+
+def test_compute_reward_through_sb3_env_method() -> None:
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    venv = DummyVecEnv([lambda: gym.make("dhkin/PlanarReachGoal-v0")])
+    obs = venv.reset()
+    ach = np.repeat(obs["achieved_goal"], 5, axis=0)
+    des = np.repeat(obs["desired_goal"], 5, axis=0)
+    out = venv.env_method("compute_reward", ach, des, [{}] * 5, indices=[0])
+    assert isinstance(out, list) and len(out) == 1
+    assert isinstance(out[0], np.ndarray) and out[0].shape == (5,)
+    assert np.all(out[0] == -1.0)  # a goal is never reached at the start

@@ -14,13 +14,18 @@ from ._base import resolve_robot as resolve_robot
 from ._base import validate_action as validate_action
 from ._dynamics import JointLimits as JointLimits
 from ._dynamics import integrate_joints as integrate_joints
+from .grind import GrindState as GrindState
+from .grind import GrindTask as GrindTask
 from .reach import ReachGoalTask as ReachGoalTask
 from .reach import ReachState as ReachState
 from .reach import ReachTask as ReachTask
 from .reach import rotation_error as rotation_error
+from .reach import rotation_matrix as rotation_matrix
 
 __all__ = [
     "RANDOMIZABLE",
+    "GrindState",
+    "GrindTask",
     "JointLimits",
     "ReachGoalTask",
     "ReachState",
@@ -32,5 +37,6 @@ __all__ = [
     "integrate_joints",
     "resolve_robot",
     "rotation_error",
+    "rotation_matrix",
     "validate_action",
 ]
