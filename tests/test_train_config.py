@@ -1,4 +1,4 @@
-"""Training configs: validation into typed dataclasses, lookup tables, overrides, one-line errors."""
+"""Training configs: typed validation, lookup tables, overrides, one-line errors."""
 
 from __future__ import annotations
 
@@ -183,3 +183,14 @@ def test_shipped_configs_load(path: Path) -> None:
     cfg = load_config(path)
     assert cfg.evaluation.frequency > 0 and cfg.checkpoint_freq > 0
     assert (path.parent / "RESULTS.md").read_text().count(path.name) >= 1
+
+
+def test_wilson_interval_matches_scipy() -> None:
+    from scipy.stats import binomtest
+
+    from dhkin_train._episodes import wilson_interval
+
+    for k, n in ((0, 500), (480, 500), (500, 500), (7, 13)):
+        ci = binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
+        lo, hi = wilson_interval(k, n)
+        assert lo == pytest.approx(ci.low, abs=1e-6) and hi == pytest.approx(ci.high, abs=1e-6)

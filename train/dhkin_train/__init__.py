@@ -1,7 +1,8 @@
 """dhkin_train: training from YAML configs, evaluation against IK controllers, the ``dhkin`` CLI.
 
-``dhkin train CONFIG.yaml`` (or :func:`train_file`) trains a config into a run folder;
-:func:`load_policy` gets its policy back with SB3's ``predict``; :func:`export_policy` writes it
+``dhkin train CONFIG.yaml`` (or :func:`train_file`; :func:`dhkin_train.train.train` for a
+validated config) trains into a run folder; :func:`load_policy` gets its policy back with SB3's
+``predict``; :func:`export_policy` writes it
 as a ``torch.export`` program.
 """
 
@@ -17,7 +18,6 @@ __all__ = [
     "load_config",
     "load_policy",
     "resume",
-    "train",
     "train_file",
 ]
 
@@ -28,7 +28,6 @@ _LAZY = {
     "RunDir": "run",
     "load_policy": "policy",
     "export_policy": "export",
-    "train": "train",
     "train_file": "train",
     "resume": "train",
 }
@@ -41,7 +40,6 @@ if TYPE_CHECKING:
     from .policy import load_policy as load_policy
     from .run import RunDir as RunDir
     from .train import resume as resume
-    from .train import train as train
     from .train import train_file as train_file
 
 
