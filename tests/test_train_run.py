@@ -315,3 +315,15 @@ def test_better_orders_by_success_then_return() -> None:
 def test_resume_needs_a_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["train", "--resume", str(tmp_path), "--no-progress"]) == 2
     assert "config.yaml" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_measure_record(ppo_run: Path) -> None:
+    from dhkin_train.measure import measure
+
+    rec = measure(ppo_run, episodes=20, seed=7)
+    assert rec["episodes"] == 20 and rec["env_steps"] == 512
+    assert rec["successes"] == round(rec["success_rate"] * 20)
+    lo, hi = rec["wilson_95"]
+    assert 0 <= lo <= rec["success_rate"] <= hi <= 1
+    assert rec["tolerance_m"] == 0.05 and rec["train_wall_time_s"] > 0

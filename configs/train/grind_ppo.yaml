@@ -5,11 +5,11 @@ env_id: dhkin/Grind-v0
 n_envs: 8
 vectorization: dummy
 normalize: true
-n_timesteps: 100000
+n_timesteps: 50000
 seed: 0
 threads: 1
 checkpoint_freq: 25000
-evaluation: {episodes: 20, frequency: 50000}
+evaluation: {episodes: 20, frequency: 25000}
 policy: MlpPolicy
 n_steps: 256
 batch_size: 256

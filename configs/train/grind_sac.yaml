@@ -5,11 +5,11 @@ env_id: dhkin/Grind-v0
 n_envs: 1
 vectorization: dummy
 normalize: {norm_reward: false}
-n_timesteps: 20000
+n_timesteps: 10000
 seed: 0
 threads: 1
-checkpoint_freq: 10000
-evaluation: {episodes: 20, frequency: 10000}
+checkpoint_freq: 5000
+evaluation: {episodes: 20, frequency: 5000}
 policy: MlpPolicy
 learning_starts: 2000
 buffer_size: 100000

@@ -6,7 +6,7 @@ env_kwargs: {reward_type: sparse}
 n_envs: 1
 vectorization: dummy
 normalize: {norm_reward: false}
-n_timesteps: 30000
+n_timesteps: 20000
 seed: 0
 threads: 1
 checkpoint_freq: 10000
