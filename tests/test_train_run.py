@@ -327,3 +327,41 @@ def test_measure_record(ppo_run: Path) -> None:
     lo, hi = rec["wilson_95"]
     assert 0 <= lo <= rec["success_rate"] <= hi <= 1
     assert rec["tolerance_m"] == 0.05 and rec["train_wall_time_s"] > 0
+
+
+TORCH_TINY: dict[str, Any] = {
+    **PPO_TINY,
+    "vectorization": "torch",
+    "n_envs": 16,
+    "n_timesteps": 2048,
+    "checkpoint_freq": 1024,
+    "evaluation": {"episodes": 2, "frequency": 1024, "tolerance": 0.05},
+    "n_steps": 64,
+    "batch_size": 256,
+}
+
+
+@pytest.mark.slow
+def test_torch_vectorization_trains_resumes_and_is_deterministic(tmp_path: Path) -> None:
+    pytest.importorskip("dhkin_envs.sb3")
+    rows = []
+    for name in ("a", "b"):
+        run = tmp_path / name
+        train_cli(write_config(tmp_path, TORCH_TINY, f"{name}.yaml"), run)
+        got = read_metrics(run)
+        for r in got:
+            del r["wall_time_s"]
+        rows.append(got)
+    assert rows[0] == rows[1]
+    assert any(r["rollout/ep_rew_mean"] for r in rows[0])  # VecMonitor over the adapter
+    env = yaml.safe_load((tmp_path / "a" / "env.yaml").read_text())
+    assert env["vectorization"] == "torch" and env["vector_entry_point"]
+    # resume from the first checkpoint of a copy of run a
+    import shutil
+
+    run = tmp_path / "c"
+    shutil.copytree(tmp_path / "a", run, symlinks=True)
+    shutil.rmtree(run / "checkpoints" / f"step_{2048:09d}")
+    resume(run, progress_bar=False)
+    assert RunDir(run).resumes()[0]["num_timesteps"] == 1024
+    assert RunDir(run).latest_checkpoint().step == 2048  # type: ignore[union-attr]

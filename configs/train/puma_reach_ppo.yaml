@@ -1,20 +1,22 @@
-# PPO on dhkin/PumaReach-v0 (position goals, dense reward), 8 copies, VecNormalize.
-# The PlanarReach settings with a longer budget. Measured result: configs/train/RESULTS.md.
+# PPO on dhkin/PumaReach-v0 (position goals, dense reward): 256 copies of the torch vector env
+# (vectorization: torch, through dhkin_envs.sb3.SB3VecEnv), VecNormalize.
+# A short horizon (gamma 0.9) suits the dense distance reward; the learning rate decays to 0 for
+# the final precision. Measured result: configs/train/RESULTS.md.
 algo: ppo
 env_id: dhkin/PumaReach-v0
-n_envs: 8
-vectorization: dummy
+n_envs: 256
+vectorization: torch
 normalize: true
-n_timesteps: 1000000
+n_timesteps: 3000000
 seed: 0
 threads: 1
-checkpoint_freq: 100000
-evaluation: {episodes: 100, frequency: 100000, tolerance: 0.05}
+checkpoint_freq: 250000
+evaluation: {episodes: 100, frequency: 250000, tolerance: 0.05}
 policy: MlpPolicy
-n_steps: 512
-batch_size: 64
+n_steps: 64
+batch_size: 1024
 n_epochs: 10
 gamma: 0.9
 gae_lambda: 0.95
-learning_rate: 3.0e-4
-policy_kwargs: {net_arch: [64, 64], log_std_init: -0.5}
+learning_rate: {schedule: linear, initial: 1.0e-3, final: 0.0}
+policy_kwargs: {net_arch: [128, 128], log_std_init: -0.5}
