@@ -365,3 +365,20 @@ def test_torch_vectorization_trains_resumes_and_is_deterministic(tmp_path: Path)
     resume(run, progress_bar=False)
     assert RunDir(run).resumes()[0]["num_timesteps"] == 1024
     assert RunDir(run).latest_checkpoint().step == 2048  # type: ignore[union-attr]
+
+
+@pytest.mark.slow
+def test_subproc_vectorization_matches_dummy(tmp_path: Path) -> None:
+    data = {**PPO_TINY, "n_timesteps": 256, "evaluation": {"episodes": 2, "frequency": 256}}
+    rows = []
+    for mode in ("dummy", "subproc"):
+        run = tmp_path / mode
+        train_cli(write_config(tmp_path, {**data, "vectorization": mode}, f"{mode}.yaml"), run)
+        got = read_metrics(run)
+        for r in got:
+            del r["wall_time_s"]
+        rows.append(got)
+    # the same single envs, seeded alike, in other processes: the same first rollout (later
+    # rows may differ in the last bits: the modes are deterministic each, not equal, as documented)
+    assert len(rows[0]) == len(rows[1]) and rows[0][0] == rows[1][0]
+    assert rows[1][-1]["env_steps"] == "256" and rows[1][-1]["eval/success_rate"] != ""

@@ -6,11 +6,11 @@ env_kwargs: {reward_type: sparse}
 n_envs: 1
 vectorization: dummy
 normalize: {norm_reward: false}
-n_timesteps: 20000
+n_timesteps: 8000
 seed: 0
 threads: 1
-checkpoint_freq: 10000
-evaluation: {episodes: 100, frequency: 10000, tolerance: 0.05}
+checkpoint_freq: 4000
+evaluation: {episodes: 50, frequency: 4000, tolerance: 0.05}
 policy: MultiInputPolicy
 learning_starts: 1000
 buffer_size: 100000

@@ -2,7 +2,8 @@
 # Run with:
 #   python -m rl_zoo3.train --gym-packages dhkin_envs --env dhkin/PlanarReach-v0 --algo ppo \
 #       -conf configs/zoo/dhkin.yml
-# The same settings as configs/train/planar_reach_ppo.yaml (dhkin train's own format).
+# PPO over 8 DummyVecEnv copies (the zoo makes its own envs, so not the torch vector env of
+# configs/train/planar_reach_ppo.yaml); tested for 1,000 steps in tests/test_train_zoo.py.
 dhkin/PlanarReach-v0:
   n_envs: 8
   policy: 'MlpPolicy'
