@@ -1,21 +1,21 @@
-# PPO on dhkin/PlanarReach-v0 (dense reward), 8 copies, VecNormalize.
-# A short horizon (gamma 0.9) suits a dense distance reward: the return is dominated by the next
-# second of motion. Measured result: configs/train/RESULTS.md.
+# PPO on dhkin/PlanarReach-v0 (dense reward): 256 copies of the torch vector env
+# (vectorization: torch, through dhkin_envs.sb3.SB3VecEnv), VecNormalize, the learning rate
+# decaying to 0. Measured result (short of the 95% target): configs/train/RESULTS.md.
 algo: ppo
 env_id: dhkin/PlanarReach-v0
-n_envs: 8
-vectorization: dummy
+n_envs: 256
+vectorization: torch
 normalize: true
-n_timesteps: 600000
+n_timesteps: 2000000
 seed: 0
 threads: 1
-checkpoint_freq: 50000
-evaluation: {episodes: 100, frequency: 50000, tolerance: 0.05}
+checkpoint_freq: 250000
+evaluation: {episodes: 100, frequency: 250000, tolerance: 0.05}
 policy: MlpPolicy
-n_steps: 512
-batch_size: 64
+n_steps: 64
+batch_size: 1024
 n_epochs: 10
-gamma: 0.9
+gamma: 0.98
 gae_lambda: 0.95
-learning_rate: 3.0e-4
+learning_rate: {schedule: linear, initial: 1.0e-3, final: 0.0}
 policy_kwargs: {net_arch: [64, 64], log_std_init: -0.5}

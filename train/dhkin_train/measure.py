@@ -45,7 +45,8 @@ def measure(
 
     Returns:
         A record (plain data): ``success_rate``, ``wilson_95``, ``episodes``,
-        ``median_final_pos_err_m``, ``env_steps``, ``train_wall_time_s`` and the settings.
+        ``median_final_pos_err_m``, ``model_env_steps`` (the measured model's step),
+        ``env_steps`` and ``train_wall_time_s`` (the whole training) and the settings.
     """
     run = RunDir(run_dir)
     cfg = run.read_config()
@@ -55,6 +56,8 @@ def measure(
     k = int(res.success.sum())
     lo, hi = wilson_interval(k, episodes)
     ck = run.latest_checkpoint()
+    best = run.best_score() if policy.path.resolve() == run.best_dir.resolve() else None
+    policy_steps = best["num_timesteps"] if best is not None else (None if ck is None else ck.step)
     return {
         "env_id": cfg["env_id"],
         "algo": cfg["algo"],
@@ -67,6 +70,7 @@ def measure(
         "wilson_95": [round(lo, 4), round(hi, 4)],
         "median_final_pos_err_m": round(float(np.nanmedian(res.final_pos_err)), 5),
         "mean_return": round(res.mean_return, 3),
+        "model_env_steps": int(policy_steps) if policy_steps is not None else None,
         "env_steps": None if ck is None else ck.step,
         "train_wall_time_s": None if ck is None else round(float(ck.state["wall_time_s"]), 1),
     }
