@@ -528,9 +528,11 @@ def _dtype_cases() -> list[tuple[str, str, Any]]:
         (  # a second argument follows the first's dtype, but only after the same rule
             "lspb_q1",
             "q1",
-            lambda dt: trajectory.lspb(
-                q64[0].to(torch.float64 if dt in REJECTED else dt), q(dt)[1], 5, duration=1.0
-            ).q,
+            lambda dt: (
+                trajectory.lspb(
+                    q64[0].to(torch.float64 if dt in REJECTED else dt), q(dt)[1], 5, duration=1.0
+                ).q
+            ),
         ),
         ("link_capsules", "q", lambda dt: planning.link_capsules(puma, q(dt))[0]),
         ("distance", "q", lambda dt: planning.distance(puma, q(dt), [sphere])),

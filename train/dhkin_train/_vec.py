@@ -62,8 +62,9 @@ def make_train_env(cfg: TrainConfig, seed: int) -> VecEnv:
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 
     if cfg.vectorization == "torch":
-        from dhkin_envs.sb3 import SB3VecEnv  # type: ignore[import-not-found,unused-ignore]
         from gymnasium.vector import AutoresetMode
+
+        from dhkin_envs.sb3 import SB3VecEnv  # type: ignore[import-not-found,unused-ignore]
 
         vector = gym.make_vec(
             cfg.env_id,
