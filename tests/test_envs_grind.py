@@ -289,7 +289,7 @@ def test_cutting_too_deep_gouges_and_too_shallow_leaves_material():
 
 @pytest.mark.slow
 def test_controller_success_rate_500_episodes():
-    # 500 episodes in one batch; measured 19-67 s on the shared 2 cores (500/500 succeeded)
+    # 500 episodes in one batch: 6 s on the idle 2 cores, 19-67 s under load (500/500 succeeded)
     final, steps = _rollout_batched(list(range(500)))
     assert final["is_success"].mean() >= 0.95
     assert (steps < MAX_STEPS).all()
