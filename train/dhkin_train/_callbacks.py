@@ -8,12 +8,12 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
 from ._episodes import run_episodes
 from ._metrics import Clock
 from .config import TrainConfig
+from .policy import RunPolicy
 from .run import RunDir
 
 __all__ = ["RunCallback", "better", "normalized_predictor"]
@@ -28,32 +28,11 @@ def better(score: dict[str, Any], best: dict[str, Any] | None) -> bool:
     return a > b
 
 
-class _NormalizedPredictor:
-    """``predict`` on raw observations through the training ``VecNormalize`` (evaluation mode)."""
+def normalized_predictor(model: Any, venv: Any) -> RunPolicy:
+    """A predictor of raw observations for a model trained under ``venv`` (its VecNormalize)."""
+    from stable_baselines3.common.vec_env import VecNormalize
 
-    def __init__(self, model: Any, venv: Any) -> None:
-        self.model, self.venv = model, venv
-
-    def predict(
-        self,
-        observation: Any,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = False,
-    ) -> tuple[np.ndarray, Any]:
-        from stable_baselines3.common.vec_env import VecNormalize
-
-        obs = (
-            self.venv.normalize_obs(observation)
-            if isinstance(self.venv, VecNormalize)
-            else observation
-        )
-        return self.model.predict(obs, state, episode_start, deterministic)
-
-
-def normalized_predictor(model: Any, venv: Any) -> _NormalizedPredictor:
-    """A predictor of raw observations for a model trained under ``venv``."""
-    return _NormalizedPredictor(model, venv)
+    return RunPolicy(model, venv if isinstance(venv, VecNormalize) else None, None)
 
 
 class RunCallback(BaseCallback):

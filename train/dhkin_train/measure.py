@@ -56,7 +56,8 @@ def measure(
     k = int(res.success.sum())
     lo, hi = wilson_interval(k, episodes)
     ck = run.latest_checkpoint()
-    best = run.best_score() if policy.path.resolve() == run.best_dir.resolve() else None
+    from_best = policy.path is not None and policy.path.resolve() == run.best_dir.resolve()
+    best = run.best_score() if from_best else None
     policy_steps = best["num_timesteps"] if best is not None else (None if ck is None else ck.step)
     return {
         "env_id": cfg["env_id"],

@@ -26,10 +26,10 @@ class RunPolicy:
     Attributes:
         model: The SB3 model (on CPU).
         normalizer: The run's ``VecNormalize`` (evaluation mode), or None.
-        path: The folder the model came from.
+        path: The folder the model came from (None for a model still training).
     """
 
-    def __init__(self, model: Any, normalizer: Any, path: Path) -> None:
+    def __init__(self, model: Any, normalizer: Any, path: Path | None) -> None:
         self.model, self.normalizer, self.path = model, normalizer, path
 
     @property
