@@ -140,6 +140,8 @@ def test_attributes_methods_and_wrappers() -> None:
     with pytest.raises(AttributeError):
         env.get_attr("no_such_attr")
     assert env.has_attr("compute_reward") and not env.has_attr("no_such_attr")
+    env.set_attr("success_tolerance", 0.9)  # wide: random actions then reach some goals
+    env.seed(0)  # seeded, so which steps succeed is fixed
     env.reset()
     rng = np.random.default_rng(0)
     rewards = set()
@@ -157,6 +159,7 @@ def test_attributes_methods_and_wrappers() -> None:
 @pytest.mark.parametrize("orientation", [False, True])
 def test_dense_compute_reward_is_exactly_the_step_reward(orientation: bool) -> None:
     env = _adapter("dhkin/PumaReachGoal-v0", 256, reward_type="dense", orientation=orientation)
+    env.seed(0)
     env.reset()
     rng = np.random.default_rng(1)
     for _ in range(5):
