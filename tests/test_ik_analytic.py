@@ -66,21 +66,18 @@ def uniform(gen: torch.Generator, lo: float, hi: float) -> float:
     return lo + (hi - lo) * float(torch.rand((), generator=gen, dtype=torch.float64))
 
 
-def random_puma(seed: int, *, frames: bool = True, limits: bool = False) -> dhkin.DHRobot:
-    """A random table of the PUMA family: signs of the twists, lengths, theta, offsets, base,
-    tool, and the free a6 and alpha6."""
-    gen = torch.Generator().manual_seed(seed)
-
-    def sgn() -> float:
-        return 1.0 if float(torch.rand((), generator=gen)) < 0.5 else -1.0
-
-    alpha = [sgn() * PI / 2, 0.0, sgn() * PI / 2, sgn() * PI / 2, sgn() * PI / 2]
-    alpha.append(uniform(gen, -PI, PI) if frames else 0.0)
-    a = [0.0, uniform(gen, 0.2, 0.6) * sgn(), uniform(gen, -0.1, 0.1), 0.0, 0.0]
-    a.append(uniform(gen, -0.1, 0.1) if frames else 0.0)
-    d = [uniform(gen, -0.5, 0.5) for _ in range(6)]
-    d[4] = 0.0
-    d[3] = uniform(gen, 0.2, 0.6) * sgn()
+def random_table(
+    gen: torch.Generator,
+    d: list[float],
+    a: list[float],
+    alpha: list[float],
+    *,
+    limits: bool,
+    frames: bool,
+    name: str,
+) -> dhkin.DHRobot:
+    """Six revolute links with the given d, a, alpha and random theta, offsets, limits (if
+    ``limits``), base and tool (if ``frames``), all drawn from ``gen``."""
     links = []
     for i in range(6):
         if limits:
@@ -100,7 +97,25 @@ def random_puma(seed: int, *, frames: bool = True, limits: bool = False) -> dhki
         )
     base = random_transform(gen, reach=0.5) if frames else None
     tool = random_transform(gen, reach=0.5) if frames else None
-    return dhkin.DHRobot(links, base=base, tool=tool, name=f"puma_family_{seed}")
+    return dhkin.DHRobot(links, base=base, tool=tool, name=name)
+
+
+def random_puma(seed: int, *, frames: bool = True, limits: bool = False) -> dhkin.DHRobot:
+    """A random table of the PUMA family: signs of the twists, lengths, theta, offsets, base,
+    tool, and the free a6 and alpha6."""
+    gen = torch.Generator().manual_seed(seed)
+
+    def sgn() -> float:
+        return 1.0 if float(torch.rand((), generator=gen)) < 0.5 else -1.0
+
+    alpha = [sgn() * PI / 2, 0.0, sgn() * PI / 2, sgn() * PI / 2, sgn() * PI / 2]
+    alpha.append(uniform(gen, -PI, PI) if frames else 0.0)
+    a = [0.0, uniform(gen, 0.2, 0.6) * sgn(), uniform(gen, -0.1, 0.1), 0.0, 0.0]
+    a.append(uniform(gen, -0.1, 0.1) if frames else 0.0)
+    d = [uniform(gen, -0.5, 0.5) for _ in range(6)]
+    d[4] = 0.0
+    d[3] = uniform(gen, 0.2, 0.6) * sgn()
+    return random_table(gen, d, a, alpha, limits=limits, frames=frames, name=f"puma_family_{seed}")
 
 
 def planar(a: list[float], **kw: Any) -> dhkin.DHRobot:
@@ -380,26 +395,7 @@ def random_ur(
     d = [uniform(gen, -0.3, 0.3) for _ in range(6)]
     if d5_zero:
         d[4] = 0.0
-    links = []
-    for i in range(6):
-        if limits:
-            lo = uniform(gen, -3.5, -0.5)
-            qlim: tuple[float, float] | None = (lo, lo + uniform(gen, 2.0, 5.0))
-        else:
-            qlim = None
-        links.append(
-            dhkin.Revolute(
-                theta=uniform(gen, -PI, PI),
-                d=d[i],
-                a=a[i],
-                alpha=alpha[i],
-                offset=uniform(gen, -1.0, 1.0),
-                qlim=qlim,
-            )
-        )
-    base = random_transform(gen, reach=0.5) if frames else None
-    tool = random_transform(gen, reach=0.5) if frames else None
-    return dhkin.DHRobot(links, base=base, tool=tool, name=f"ur_family_{seed}")
+    return random_table(gen, d, a, alpha, limits=limits, frames=frames, name=f"ur_family_{seed}")
 
 
 def test_ur5_builtin_is_the_ur_family() -> None:

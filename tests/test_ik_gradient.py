@@ -10,7 +10,7 @@ import torch
 
 import dhkin
 from dhkin.errors import InputShapeError, InputValueError
-from dhkin.ik._gradient import gradient, losses
+from dhkin.ik import gradient, losses
 from dhkin.ik._losses import ResidualTerm
 
 F64 = torch.float64

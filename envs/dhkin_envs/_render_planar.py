@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from PIL import ImageDraw
 
-from ._render_view import canvas, frame_array, planar_background, polyline2
+from ._render_view import canvas, disc, frame_array, planar_background, polyline2
 
 if TYPE_CHECKING:
     from .render import PlanarScene
@@ -34,11 +34,6 @@ _BODY_DEPTH = 0.05  # metres of workpiece drawn below the profile
 def _flat(uv: np.ndarray) -> list[float]:
     out: list[float] = uv.ravel().tolist()
     return out
-
-
-def _disc(draw: ImageDraw.ImageDraw, uv: np.ndarray, r: float, fill: RGB) -> None:
-    u, v = float(uv[0]), float(uv[1])
-    draw.ellipse((u - r, v - r, u + r, v + r), fill=fill)
 
 
 def _profile_normals(work: np.ndarray, base: np.ndarray) -> np.ndarray:
@@ -118,11 +113,11 @@ def draw_planar(scene: PlanarScene) -> np.ndarray:
         tip = joints[-1]
     draw.line(_flat(joints), fill=COLORS["link"], width=width)  # joints are dots
     for uv in joints:
-        _disc(draw, uv, joint_r, COLORS["joint"])
+        disc(draw, uv, joint_r, COLORS["joint"])
     if scene.disc_radius > 0.0:
-        _disc(draw, tip, max(3.0, scene.disc_radius * ppm), COLORS["disc"])
+        disc(draw, tip, max(3.0, scene.disc_radius * ppm), COLORS["disc"])
     else:
-        _disc(draw, tip, 0.5 * joint_r, COLORS["disc"])
+        disc(draw, tip, 0.5 * joint_r, COLORS["disc"])
 
     if scene.goal is not None:
         g = scene.to_pixels(scene.goal)
@@ -130,5 +125,5 @@ def draw_planar(scene: PlanarScene) -> np.ndarray:
         draw.ellipse(
             (g[0] - ring, g[1] - ring, g[0] + ring, g[1] + ring), outline=COLORS["goal"], width=2
         )
-        _disc(draw, g, 5.0, COLORS["goal"])
+        disc(draw, g, 5.0, COLORS["goal"])
     return frame_array(img)

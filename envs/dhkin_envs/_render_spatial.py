@@ -10,6 +10,7 @@ from PIL import ImageDraw
 
 from ._render_view import (
     canvas,
+    disc,
     frame_array,
     polyline2,
     spatial_background,
@@ -45,11 +46,6 @@ def _shade(color: RGB, t: float) -> RGB:
     """``color`` darkened for far points (t = 0) and kept for near ones (t = 1)."""
     k = 0.7 + 0.3 * min(max(t, 0.0), 1.0)
     return (int(color[0] * k), int(color[1] * k), int(color[2] * k))
-
-
-def _dot(draw: ImageDraw.ImageDraw, uv: np.ndarray, r: float, fill: RGB) -> None:
-    u, v = float(uv[0]), float(uv[1])
-    draw.ellipse((u - r, v - r, u + r, v + r), fill=fill)
 
 
 def draw_spatial(scene: SpatialScene) -> np.ndarray:
@@ -92,7 +88,7 @@ def draw_spatial(scene: SpatialScene) -> np.ndarray:
     if pts[0, 2] > scene.ground:
         draw.line(_flat(np.stack((px(shadow[0]), uv[0]))), fill=COLORS["base"], width=width + 4)
     r_base = 0.5 * width + 5.0
-    _dot(draw, px(shadow[0]), r_base, COLORS["base"])
+    disc(draw, px(shadow[0]), r_base, COLORS["base"])
 
     if scene.trail is not None and scene.trail.shape[0] >= 2:
         polyline2(draw, px(scene.trail), COLORS["trail"])
@@ -110,12 +106,12 @@ def draw_spatial(scene: SpatialScene) -> np.ndarray:
         else:
             fill, w = _shade(COLORS["shank"], t), max(2, width // 2)
         draw.line(_flat(uv[i : i + 2]), fill=fill, width=w)
-        _dot(draw, uv[i], 0.5 * w, fill)  # round the segment's ends
-        _dot(draw, uv[i + 1], 0.5 * w, fill)
+        disc(draw, uv[i], 0.5 * w, fill)  # round the segment's ends
+        disc(draw, uv[i + 1], 0.5 * w, fill)
     joint_r = 0.5 * width + 1.5
     for i in np.argsort(depth[: n_links + 1], kind="stable"):
-        _dot(draw, uv[i], joint_r, _shade(COLORS["joint"], 0.5 + 0.5 * float(depth[i]) / span))
-    _dot(draw, uv[-1], 0.5 * joint_r, COLORS["tool"])
+        disc(draw, uv[i], joint_r, _shade(COLORS["joint"], 0.5 + 0.5 * float(depth[i]) / span))
+    disc(draw, uv[-1], 0.5 * joint_r, COLORS["tool"])
 
     if scene.tool_axes is not None:
         _axes(draw, px, pts[-1], scene.tool_axes, scene.axis_length)
@@ -127,7 +123,7 @@ def draw_spatial(scene: SpatialScene) -> np.ndarray:
         draw.ellipse(
             (g[0] - ring, g[1] - ring, g[0] + ring, g[1] + ring), outline=COLORS["goal"], width=2
         )
-        _dot(draw, g, 5.0, COLORS["goal"])
+        disc(draw, g, 5.0, COLORS["goal"])
     return frame_array(img)
 
 

@@ -17,6 +17,7 @@ from PIL import Image, ImageDraw
 __all__ = [
     "BACKGROUND",
     "canvas",
+    "disc",
     "frame_array",
     "planar_background",
     "planar_to_pixels",
@@ -86,6 +87,12 @@ def frame_array(img: Image.Image) -> np.ndarray:
     if code < 0 or pos != flat.size:  # pragma: no cover - an encoder error
         return np.array(img, dtype=np.uint8)
     return out
+
+
+def disc(draw: ImageDraw.ImageDraw, uv: np.ndarray, r: float, fill: tuple[int, int, int]) -> None:
+    """A filled disc of radius ``r`` pixels centred on the pixel coordinates ``uv`` (2,)."""
+    u, v = float(uv[0]), float(uv[1])
+    draw.ellipse((u - r, v - r, u + r, v + r), fill=fill)
 
 
 def polyline2(draw: ImageDraw.ImageDraw, uv: np.ndarray, fill: tuple[int, int, int]) -> None:

@@ -61,6 +61,7 @@ __all__ = [
     "State",
     "Task",
     "Transition",
+    "check_weight",
     "resolve_robot",
     "validate_action",
 ]
@@ -70,6 +71,13 @@ RobotLike = str | Path | DHRobot
 
 RANDOMIZABLE = ("theta", "d", "a", "alpha", "offset")
 """The D-H fields ``robot_randomization`` may perturb, in the order they are drawn."""
+
+
+def check_weight(value: object, name: str) -> float:
+    """A reward weight or cost as a float >= 0, or a named error."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
+        raise InputValueError(f"{name}: expected a number >= 0, got {value!r}")
+    return float(value)
 
 
 def resolve_robot(robot: RobotLike, name: str = "robot") -> DHRobot:

@@ -21,7 +21,7 @@ from gymnasium import spaces
 from dhkin.errors import InputValueError
 
 from .._xp import Array, ArrayNamespace
-from ._base import RobotLike, State, Task, Transition, _positive
+from ._base import RobotLike, State, Task, Transition, _positive, check_weight
 
 __all__ = [
     "ReachGoalTask",
@@ -141,8 +141,8 @@ class ReachTask(Task):
         self.m = 2 if planar else 3
         self.goal_dim = self.m + (6 if orientation else 0)
         self.rotation_tolerance = _positive(rotation_tolerance, "rotation_tolerance")
-        self.action_cost = _weight(action_cost, "action_cost")
-        self.rotation_weight = _weight(rotation_weight, "rotation_weight")
+        self.action_cost = check_weight(action_cost, "action_cost")
+        self.rotation_weight = check_weight(rotation_weight, "rotation_weight")
         self.terminate_on_success = bool(terminate_on_success)
 
     # -- spaces ---------------------------------------------------------------------------
@@ -369,9 +369,3 @@ class ReachGoalTask(ReachTask):
         xp = state.xp
         obs = xp.concat([xp.cos(state.q), xp.sin(state.q), state.action], -1)
         return {"observation": obs, "achieved_goal": state.achieved, "desired_goal": state.goal}
-
-
-def _weight(value: object, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
-        raise InputValueError(f"{name}: expected a number >= 0, got {value!r}")
-    return float(value)

@@ -33,12 +33,9 @@ from ._gradient_adam import adam
 from ._gradient_lm import TABLE, LMProblem, SeedTable, lm
 from ._losses import (
     LossTerm,
-    ResidualTerm,
     joint_limits_loss,
-    losses,
     pose_loss,
     position_loss,
-    residual_loss,
     seed_distance_loss,
 )
 from ._result import IKResult
@@ -47,17 +44,7 @@ from ._solve import _Box, _threads
 if TYPE_CHECKING:
     from ..dh import DHRobot
 
-__all__ = [
-    "LossTerm",
-    "ResidualTerm",
-    "gradient",
-    "joint_limits_loss",
-    "losses",
-    "pose_loss",
-    "position_loss",
-    "residual_loss",
-    "seed_distance_loss",
-]
+__all__ = ["gradient"]
 
 Optimizer = Literal["lm", "adam", "lbfgs"]
 

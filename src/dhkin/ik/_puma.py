@@ -61,7 +61,7 @@ import torch
 from .._checks import is_compiling
 from ._planar import Branches, Param, axpy, pair, psgn, scale, two_link, where_rare
 
-__all__ = ["PUMA_BRANCHES", "Shoulder", "shoulder", "solve_puma"]
+__all__ = ["PUMA_BRANCHES", "Shoulder", "shoulder", "solve_puma", "wrist_point"]
 
 Tensor = torch.Tensor
 
@@ -92,6 +92,16 @@ class Shoulder:
     t1: Tensor
     real: Tensor | None
     infinite: Tensor | None
+
+
+def wrist_point(T06: Tensor, d6: Param) -> tuple[Tensor, Tensor, Tensor]:
+    """The point ``d6`` back from the flange along its approach axis z, (B,) each.
+
+    ``T06`` is the flange's target pose in frame 0 as 16 rows of the row-major 4x4 matrix,
+    (16, B).
+    """
+    ax, ay, az = T06[2], T06[6], T06[10]
+    return axpy(T06[3], -d6, ax), axpy(T06[7], -d6, ay), axpy(T06[11], -d6, az)
 
 
 def shoulder(px: Tensor, py: Tensor, dl: Param, s1: Param, rep1: Param, tol: float) -> Shoulder:
@@ -166,9 +176,7 @@ def solve_puma(
     nx, ny, nz = T06[0], T06[4], T06[8]
     ax, ay, az = T06[2], T06[6], T06[10]
     # 1. wrist centre, (B,)
-    px = axpy(T06[3], -d6, ax)
-    py = axpy(T06[7], -d6, ay)
-    pz = axpy(T06[11], -d6, az)
+    px, py, pz = wrist_point(T06, d6)
     # 2. shoulder, (2, B): left, right
     dl = d2 + d3
     sh = shoulder(px, py, dl, s1, rep[0] + const[0], tol)

@@ -78,7 +78,7 @@ import torch
 
 from .._checks import is_compiling
 from ._planar import Branches, Param, axpy, pabs, pair, psgn, scale, two_link
-from ._puma import shoulder
+from ._puma import shoulder, wrist_point
 
 __all__ = ["UR_BRANCHES", "solve_ur"]
 
@@ -158,9 +158,7 @@ def solve_ur(
     nx, ny, nz = T06[0], T06[4], T06[8]
     ax, ay, az = T06[2], T06[6], T06[10]
     # 1. wrist point o5, (B,)
-    px = axpy(T06[3], -d6, ax)
-    py = axpy(T06[7], -d6, ay)
-    pz = axpy(T06[11], -d6, az)
+    px, py, pz = wrist_point(T06, d6)
     # 2. shoulder, (2, B): left, right
     dl = d2 + d3 + d4
     sh = shoulder(px, py, dl, s1, rep[0] + const[0], tol)

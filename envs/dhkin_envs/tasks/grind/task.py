@@ -29,7 +29,7 @@ import dhkin
 from dhkin.errors import InputValueError
 
 from ..._xp import Array, ArrayNamespace
-from .._base import RobotLike, State, Task, Transition, resolve_robot
+from .._base import RobotLike, State, Task, Transition, check_weight, resolve_robot
 from . import collision, material, profile
 from .draw import SHAPES, draw_workpiece
 from .profile import Profile
@@ -203,11 +203,11 @@ class GrindTask(Task):
             robot_randomization=robot_randomization,
         )
         self.weights = {
-            "removal": _weight(removal_weight, "removal_weight"),
-            "speed": _weight(speed_weight, "speed_weight"),
-            "gouge": _weight(gouge_weight, "gouge_weight"),
-            "collision": _weight(collision_weight, "collision_weight"),
-            "smoothness": _weight(smoothness_weight, "smoothness_weight"),
+            "removal": check_weight(removal_weight, "removal_weight"),
+            "speed": check_weight(speed_weight, "speed_weight"),
+            "gouge": check_weight(gouge_weight, "gouge_weight"),
+            "collision": check_weight(collision_weight, "collision_weight"),
+            "smoothness": check_weight(smoothness_weight, "smoothness_weight"),
         }
         if not (isinstance(min_removed, (int, float)) and 0.0 < min_removed <= 1.0):
             raise InputValueError(
@@ -501,9 +501,3 @@ _STATIC = (
     "layer_total",
     "target_speed",
 )
-
-
-def _weight(value: object, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
-        raise InputValueError(f"{name}: expected a number >= 0, got {value!r}")
-    return float(value)
