@@ -39,7 +39,6 @@ arm, wrist centre on the shoulder-offset cylinder) branches coincide and are all
 from __future__ import annotations
 
 import math
-import warnings
 import weakref
 from dataclasses import dataclass
 from typing import Literal
@@ -48,6 +47,7 @@ import numpy as np
 import torch
 
 from .._checks import as_float_tensor, check_last_dims, check_rigid, is_compiling
+from .._deprecation import warn_renamed
 from .._engine.parallel import run_blocks
 from ..dh import DHRobot
 from ..errors import InputDTypeError, InputShapeError, InputValueError, NoClosedFormError
@@ -451,11 +451,7 @@ def _deprecated_tol(
             "tol: deprecated alias of pos_tol and rot_tol; give either tol or "
             "pos_tol/rot_tol, not both"
         )
-    warnings.warn(
-        "dhkin.ik.analytic: tol= is deprecated; use pos_tol= (m) and rot_tol= (rad)",
-        DeprecationWarning,
-        stacklevel=3,
-    )
+    warn_renamed("dhkin.ik.analytic", "tol=", "pos_tol= (m) and rot_tol= (rad)", stacklevel=4)
     return tol, tol
 
 

@@ -20,13 +20,13 @@ other problems of the batch.
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Literal
 
 import torch
 
 from .._checks import as_float_tensor, check_float_dtype, check_last_dims, check_rigid
+from .._deprecation import warn_renamed
 from ..errors import InputShapeError, InputValueError
 from ._errors import judged, within_tolerance
 from ._gradient_adam import adam
@@ -165,11 +165,10 @@ def gradient(
     if T_goal is None and position is None and not terms:
         raise InputValueError("T_goal, position, loss: expected a goal or a loss")
     if optimizer == "lbfgs":
-        warnings.warn(
-            "ik.gradient(optimizer='lbfgs') is deprecated: it ran one line search over the "
-            "whole batch; it now runs optimizer='lm' (per-problem Levenberg-Marquardt)",
-            DeprecationWarning,
-            stacklevel=2,
+        warn_renamed(
+            "dhkin.ik.gradient",
+            "optimizer='lbfgs' (one line search over the whole batch)",
+            "optimizer='lm', which it now runs (per-problem Levenberg-Marquardt)",
         )
         optimizer = "lm"
     if optimizer not in ("lm", "adam"):
