@@ -157,7 +157,7 @@ def test_robot_by_name_path_and_object() -> None:
         assert all(np.array_equal(x, y) for x, y in zip(runs[0], other, strict=True))
     # another planar arm (3 joints): the spaces follow the robot
     env = gym.make("dhkin/PlanarReach-v0", robot="planar3r")
-    assert env.action_space.shape == (3,) and env.observation_space.shape == (15,)
+    assert env.action_space.shape == (3,) and env.observation_space.shape == (18,)
     check_env(env.unwrapped, skip_render_check=True)
 
 

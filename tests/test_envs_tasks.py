@@ -43,7 +43,9 @@ def test_single_env_draws_like_a_gymnasium_generator() -> None:
     state = task.reset(rngs(11), NUMPY)  # default_rng(seed) is Gymnasium's np_random(seed)
     assert np.array_equal(obs, task.observe(state)[0].astype(np.float32))
     q = np.arctan2(obs[2:4], obs[0:2])
-    np.testing.assert_allclose(obs[6:8], planar_fk(q), atol=1e-6)
+    np.testing.assert_allclose(obs[8:10], planar_fk(q), atol=1e-6)
+    # the scaled joints: planar2r's limits are ±π
+    np.testing.assert_allclose(obs[4:6], q / np.pi, atol=1e-6)
 
 
 def test_planar_observation_reward_success_by_hand() -> None:
@@ -59,7 +61,8 @@ def test_planar_observation_reward_success_by_hand() -> None:
     np.testing.assert_allclose(r, -d - 0.25 * np.sum(a * a, -1), atol=1e-12)
     assert info["is_success"].tolist() == (d <= 0.05).tolist() and not term.any()
     obs = task.observe(s1)[0]
-    expect = np.concatenate([np.cos(q[0]), np.sin(q[0]), a[0], tool[0], goal[0], goal[0] - tool[0]])
+    joints = [np.cos(q[0]), np.sin(q[0]), q[0] / np.pi, a[0]]  # limits ±π: q / π is in [-1, 1]
+    expect = np.concatenate([*joints, tool[0], goal[0], goal[0] - tool[0]])
     np.testing.assert_allclose(obs, expect, atol=1e-12)
 
 

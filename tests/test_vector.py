@@ -77,7 +77,7 @@ def test_single_env_kwargs_and_vector_kwargs() -> None:
     assert envs.task.orientation and envs.task.success_tolerance == 0.02
     assert envs.max_episode_steps == 7 and envs.dtype == torch.float64
     assert envs.metadata["autoreset_mode"] is AutoresetMode.SAME_STEP
-    assert envs.single_observation_space.shape == (39,)
+    assert envs.single_observation_space.shape == (45,)
     with pytest.raises(TypeError, match="no_such_kwarg"):
         gym.make_vec("dhkin/PlanarReach-v0", num_envs=2, no_such_kwarg=1)
     with pytest.raises(InputValueError, match="dtype"):

@@ -9,11 +9,10 @@ SB3's signature, batched over a leading axis (a single observation gives a singl
 evaluation treats controllers and trained policies alike.
 
 The recurrent ``state`` (B, k) carries the controller's joint estimate, the velocity it
-commanded and (reach controllers, k = 3n) the previous IK target. Cos/sin observations fold
-a joint whose range is wider than 2π (the PUMA's flange, ±266°) onto (−π, π]; the controller
-unfolds it by continuity, and by noticing a joint stopped at a limit it did not expect.
-Without a state (``state=None``) each call starts afresh from the principal values, which is
-exact for joints whose range is at most 2π.
+commanded and (reach controllers, k = 3n) the previous IK target. The joints are read from
+the observation's cos/sin, which are exact but fold a joint onto (−π, π], unfolded onto the
+turn that the observation's joints scaled to their limits point at (coarse in float32, but
+never off by π): +π and −π, and the PUMA flange's ±266°, are told apart at every step.
 """
 
 from __future__ import annotations
@@ -53,11 +52,6 @@ def _threads(k: int | None) -> Iterator[None]:
         torch.set_num_threads(before)
 
 
-def _wrap_pi(x: np.ndarray) -> np.ndarray:
-    """Angles wrapped into [-π, π)."""
-    return (x + math.pi) % _TWO_PI - math.pi
-
-
 class Controller:
     """Base of the controllers: SB3's ``predict`` around a batched :meth:`act`.
 
@@ -89,7 +83,7 @@ class Controller:
         self.lower, self.upper = jl.lower, jl.upper
         self.qdlim, self.qddlim = jl.qdlim, jl.qddlim
         self.revolute = np.asarray(self.robot.revolute)
-        # joints whose range exceeds 2π: cos/sin leave their turn ambiguous
+        # joints whose range exceeds 2π: IK solutions have more than one turn inside it
         self.folded = self.revolute & ((self.upper - self.lower) > _TWO_PI + 1e-9)
 
     # -- SB3 interface ----------------------------------------------------------------------
@@ -146,39 +140,21 @@ class Controller:
         return (obs_arr[None] if single else obs_arr.reshape(-1, shape[0])), single
 
     # -- helpers ----------------------------------------------------------------------------
-    def joints(
-        self,
-        principal: np.ndarray,
-        last_action: np.ndarray,
-        state: np.ndarray | None,
-        episode_start: np.ndarray,
-    ) -> np.ndarray:
-        """Joint estimates (B, n) from principal angles atan2(sin, cos) and the state.
+    def joints(self, cos_sin: np.ndarray, fraction: np.ndarray) -> np.ndarray:
+        """Joint values (B, n) from observed ``[cos q, sin q]`` (B, 2n) and scaled joints (B, n).
 
-        A fresh episode takes each angle's representative inside the limits nearest its
-        principal value. Continuing, a joint advances by the observed (wrapped) change; where
-        it moved less than commanded it stopped at a limit, and it is placed at the limit that
-        matches its angle. Prismatic joints are read as they are.
+        A revolute joint is its principal angle atan2(sin, cos), exact to the observation's
+        rounding, moved by the whole turns that bring it nearest the coarse value the scaled
+        joint gives; a prismatic joint is the scaled value itself. Both are clipped to the
+        limits.
         """
-        lo, hi = self.lower, self.upper
-        fresh = torch.from_numpy(principal)
-        q0 = self.robot.wrap_to_limits(fresh).numpy().astype(np.float64)
-        q0 = np.where(self.revolute, q0, principal)
-        if state is None:
-            return q0
         n = self.task.n
-        prev, cmd = state[:, :n], state[:, n : 2 * n]
-        moved = _wrap_pi(principal - prev)
-        q = prev + moved
-        expected = cmd * self.task.dt
-        stuck = self.folded & (np.abs(moved - expected) > 1e-5) & (np.abs(expected) > 1e-9)
-        if stuck.any():  # stopped early: at the limit whose angle is the observed one
-            d_hi = np.abs(_wrap_pi(principal - hi))
-            d_lo = np.abs(_wrap_pi(principal - lo))
-            q = np.where(stuck, np.where(d_hi <= d_lo, hi, lo), q)
-        q = np.where(self.revolute, q, principal)
-        q = np.clip(q, lo, hi)
-        return np.where(episode_start[:, None], q0, q)
+        lo, hi = self.lower, self.upper
+        coarse = lo + (fraction + 1.0) * 0.5 * (hi - lo)
+        principal = np.arctan2(cos_sin[:, n:], cos_sin[:, :n])
+        turns = np.round((coarse - principal) / _TWO_PI)
+        q = np.where(self.revolute, principal + turns * _TWO_PI, coarse)
+        return np.clip(q, lo, hi)
 
     def nearest_turn(self, target: np.ndarray, q: np.ndarray) -> np.ndarray:
         """``target`` with each wide-range joint moved by ±2π, inside the limits, nearest q."""
@@ -215,30 +191,28 @@ class _ReachController(Controller):
                 f"env: expected a reach env, got a {type(self.task).__name__} task"
             )
 
-    def parse(self, obs: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(principal q (B, n), last action (B, n), goal (B, g))`` from observations."""
+    def parse(self, obs: Any) -> tuple[np.ndarray, np.ndarray]:
+        """``(joints q (B, n), goal (B, g))`` from observations (see :meth:`joints`)."""
         n, m = self.task.n, self.task.m
         if isinstance(self.task, ReachGoalTask):
             o, goal = obs["observation"], obs["desired_goal"]
         else:
             o = obs
-            goal = o[:, 3 * n + m : 3 * n + 2 * m]
+            goal = o[:, 4 * n + m : 4 * n + 2 * m]
             if self.task.orientation:
-                goal = np.concatenate([goal, o[:, 3 * n + 3 * m + 6 :]], -1)
-        q = np.arctan2(o[:, n : 2 * n], o[:, :n])
-        return q, o[:, 2 * n : 3 * n], goal
+                goal = np.concatenate([goal, o[:, 4 * n + 3 * m + 6 :]], -1)
+        return self.joints(o[:, : 2 * n], o[:, 2 * n : 3 * n]), goal
 
     def act(
         self, obs: Any, state: np.ndarray | None, episode_start: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """Solve IK for the goal, then step the joints toward the nearest solution.
 
-        The state (B, 3n) holds the joint estimate, the velocity commanded and the IK target
-        of the previous step (which fixes the orientation PUMA position goals keep).
+        The state (B, 3n) holds the joints, the velocity commanded and the IK target of the
+        previous step (which fixes the orientation PUMA position goals keep).
         """
         n = self.task.n
-        principal, last, goal = self.parse(obs)
-        q = self.joints(principal, last, state, episode_start)
+        q, goal = self.parse(obs)
         memory = np.full_like(q, np.nan)
         if state is not None and state.shape[1] == 3 * n:
             memory = np.where(episode_start[:, None], np.nan, state[:, 2 * n :])

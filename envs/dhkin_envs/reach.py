@@ -90,17 +90,21 @@ class PlanarReachEnv(_ReachEnv):
     | 1   | elbow velocity / qdlim       | -1  | 1   | 1         |
 
     ## Observation Space
-    ``Box((12,), float32)`` (3n + 6 for an n-joint planar arm), bounded: 1 for cos, sin and
-    actions, the reach (1.1 m) for points, twice it for differences:
+    ``Box((14,), float32)`` (4n + 6 for an n-joint planar arm), bounded: 1 for cos, sin, scaled
+    joints and actions, the reach (1.1 m) for points, twice it for differences:
 
-    | Num    | Observation                      | Unit |
-    |--------|----------------------------------|------|
-    | 0-1    | cos q                            | 1    |
-    | 2-3    | sin q                            | 1    |
-    | 4-5    | last action (clipped)            | 1    |
-    | 6-7    | tool x, y                        | m    |
-    | 8-9    | goal x, y                        | m    |
-    | 10-11  | goal - tool                      | m    |
+    | Num    | Observation                                     | Unit |
+    |--------|-------------------------------------------------|------|
+    | 0-1    | cos q                                           | 1    |
+    | 2-3    | sin q                                           | 1    |
+    | 4-5    | q scaled to the limits (-1 lower, 1 upper)      | 1    |
+    | 6-7    | last action (clipped)                           | 1    |
+    | 8-9    | tool x, y                                       | m    |
+    | 10-11  | goal x, y                                       | m    |
+    | 12-13  | goal - tool                                     | m    |
+
+    The scaled joints tell +π from -π, which cos and sin cannot: a goal behind a limit needs
+    the arm to go the long way round.
 
     ## Rewards
     ``-|goal - tool| - action_cost * |a|²`` per step (dense).
@@ -183,19 +187,20 @@ class PumaReachEnv(_ReachEnv):
     | 0-5 | joint i velocity / qdlim_i | -1  | 1   | 1    |
 
     ## Observation Space
-    ``Box((27,), float32)``, or ``(39,)`` with ``orientation=True``, bounded (1 for cos, sin,
-    actions and rotation columns, the reach for points):
+    ``Box((33,), float32)``, or ``(45,)`` with ``orientation=True``, bounded (1 for cos, sin,
+    scaled joints, actions and rotation columns, the reach for points):
 
     | Num   | Observation                                        | Unit |
     |-------|----------------------------------------------------|------|
     | 0-5   | cos q                                              | 1    |
     | 6-11  | sin q                                              | 1    |
-    | 12-17 | last action (clipped)                              | 1    |
-    | 18-20 | tool position                                      | m    |
-    | 21-23 | goal position                                      | m    |
-    | 24-26 | goal - tool                                        | m    |
-    | 27-32 | tool rotation, columns 1-2 (`orientation=True`)    | 1    |
-    | 33-38 | goal rotation, columns 1-2 (`orientation=True`)    | 1    |
+    | 12-17 | q scaled to the limits (-1 lower, 1 upper)         | 1    |
+    | 18-23 | last action (clipped)                              | 1    |
+    | 24-26 | tool position                                      | m    |
+    | 27-29 | goal position                                      | m    |
+    | 30-32 | goal - tool                                        | m    |
+    | 33-38 | tool rotation, columns 1-2 (`orientation=True`)    | 1    |
+    | 39-44 | goal rotation, columns 1-2 (`orientation=True`)    | 1    |
 
     ## Rewards
     ``-pos_err - rotation_weight * rot_err - action_cost * |a|²`` per step (the rotation term
@@ -286,7 +291,7 @@ class PlanarReachGoalEnv(_GoalMixin):
 
     | Key             | Shape | Content                          | Unit |
     |-----------------|-------|----------------------------------|------|
-    | `observation`   | (6,)  | cos q, sin q, last action        | 1    |
+    | `observation`   | (8,)  | cos q, sin q, q scaled, last action | 1 |
     | `achieved_goal` | (2,)  | tool x, y                        | m    |
     | `desired_goal`  | (2,)  | goal x, y                        | m    |
 
@@ -360,7 +365,7 @@ class PumaReachGoalEnv(_GoalMixin):
 
     | Key             | Shape | Content                                                  | Unit |
     |-----------------|-------|----------------------------------------------------------|------|
-    | `observation`   | (18,) | cos q, sin q, last action                                | 1    |
+    | `observation`   | (24,) | cos q, sin q, q scaled, last action                      | 1    |
     | `achieved_goal` | (g,)  | tool position (then rotation columns 1-2 with orientation) | m, 1 |
     | `desired_goal`  | (g,)  | goal position (then rotation columns 1-2 with orientation) | m, 1 |
 

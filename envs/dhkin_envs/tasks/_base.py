@@ -387,6 +387,16 @@ class Task(abc.ABC):
         lo, hi = self.joint_limits.sample_box()
         return rng.uniform(lo, hi)
 
+    def joint_fraction(self, state: State) -> Array:
+        """Joints scaled to their limits, (B, n): -1 at the lower limit, 1 at the upper.
+
+        Observations carry it beside cos q and sin q, which alone cannot tell a joint at +π
+        from one at -π (or place a joint whose range exceeds 2π): the side of a limit decides
+        which way the arm must go round.
+        """
+        lo, hi = state.limits[0], state.limits[1]
+        return (state.q - lo) * (2.0 / (hi - lo)) - 1.0
+
     def move(self, state: State, action: Array) -> tuple[Array, Array]:
         """The shared joint dynamics (:func:`~._dynamics.integrate_joints`): ``(q, qd)`` new."""
         return integrate_joints(

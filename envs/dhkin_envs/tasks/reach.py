@@ -148,8 +148,8 @@ class ReachTask(Task):
     # -- spaces ---------------------------------------------------------------------------
     @property
     def obs_dim(self) -> int:
-        """Length of the flat observation: 3n + 3m (+ 12 with orientation)."""
-        return 3 * self.n + 3 * self.m + (12 if self.orientation else 0)
+        """Length of the flat observation: 4n + 3m (+ 12 with orientation)."""
+        return 4 * self.n + 3 * self.m + (12 if self.orientation else 0)
 
     def goal_bounds(self) -> np.ndarray:
         """Bounds of a goal vector, (g,): the workspace radius for positions, 1 for rotations."""
@@ -159,12 +159,12 @@ class ReachTask(Task):
     def observation_space(self) -> spaces.Space[Any]:
         """A float32 Box of (obs_dim,); see :meth:`observe` for the layout.
 
-        Bounds: 1 for cos, sin, actions and rotation columns; the workspace radius
+        Bounds: 1 for cos, sin, scaled joints, actions and rotation columns; the workspace radius
         (:meth:`~dhkin_envs.tasks.Task.workspace_radius`) for positions, twice it for goal - tool.
         """
         n, m = self.n, self.m
         r = self.workspace_radius()
-        high = [1.0] * (3 * n) + [r] * (2 * m) + [2 * r] * m
+        high = [1.0] * (4 * n) + [r] * (2 * m) + [2 * r] * m
         high += [1.0] * (12 if self.orientation else 0)
         h = np.array(high, dtype=np.float32)
         return spaces.Box(-h, h, dtype=np.float32)
@@ -280,14 +280,17 @@ class ReachTask(Task):
         return self.reward(xp, state, pos_err, rot_err)
 
     def observe(self, state: State) -> Array | dict[str, Array]:
-        """``[cos q, sin q, last action, tool, goal, goal - tool]`` positions, (B, obs_dim).
+        """``[cos q, sin q, q scaled, last action, tool, goal, goal - tool]``, (B, obs_dim).
 
-        With orientation the tool's and the goal's rotation columns follow, 6 values each.
+        ``q scaled`` is :meth:`~dhkin_envs.tasks.Task.joint_fraction` (-1 at the lower limit, 1
+        at the upper); tool and goal are positions (m). With orientation the tool's and the
+        goal's rotation columns follow, 6 values each.
         """
         assert isinstance(state, ReachState)
         xp, m = state.xp, self.m
         tool, goal = state.achieved[:, :m], state.goal[:, :m]
-        parts = [xp.cos(state.q), xp.sin(state.q), state.action, tool, goal, goal - tool]
+        joints = [xp.cos(state.q), xp.sin(state.q), self.joint_fraction(state), state.action]
+        parts = [*joints, tool, goal, goal - tool]
         if self.orientation:
             parts += [state.achieved[:, m:], state.goal[:, m:]]
         return xp.concat(parts, -1)
@@ -314,10 +317,10 @@ class ReachTask(Task):
 class ReachGoalTask(ReachTask):
     """:class:`ReachTask` with dict observations and HER rewards.
 
-    Observations: ``observation`` = ``[cos q, sin q, last action]`` (B, 3n), ``achieved_goal``
-    and ``desired_goal`` (B, g). The step reward is :meth:`goal_reward` of the very goals the
-    observation hands out (rounded to the observation dtype), so recomputing it from a stored
-    observation gives the same number.
+    Observations: ``observation`` = ``[cos q, sin q, q scaled, last action]`` (B, 4n),
+    ``achieved_goal`` and ``desired_goal`` (B, g). The step reward is :meth:`goal_reward` of
+    the very goals the observation hands out (rounded to the observation dtype), so
+    recomputing it from a stored observation gives the same number.
 
     Args:
         robot: See :class:`ReachTask` (and its other arguments).
@@ -335,8 +338,8 @@ class ReachGoalTask(ReachTask):
         self.reward_type: RewardType = reward_type
 
     def observation_space(self) -> spaces.Space[Any]:
-        """``Dict(observation (3n,), achieved_goal (g,), desired_goal (g,))``, float32."""
-        ones = np.ones(3 * self.n, dtype=np.float32)
+        """``Dict(observation (4n,), achieved_goal (g,), desired_goal (g,))``, float32."""
+        ones = np.ones(4 * self.n, dtype=np.float32)
         g = self.goal_bounds()
         return spaces.Dict(
             {
@@ -367,5 +370,6 @@ class ReachGoalTask(ReachTask):
         """``{"observation", "achieved_goal", "desired_goal"}`` (see the class docstring)."""
         assert isinstance(state, ReachState)
         xp = state.xp
-        obs = xp.concat([xp.cos(state.q), xp.sin(state.q), state.action], -1)
+        q = state.q
+        obs = xp.concat([xp.cos(q), xp.sin(q), self.joint_fraction(state), state.action], -1)
         return {"observation": obs, "achieved_goal": state.achieved, "desired_goal": state.goal}
