@@ -75,6 +75,8 @@ def run_method(
     Returns:
         The per-episode results.
     """
+    import dhkin_envs  # noqa: F401  (registers the ids)
+
     envs = gym.make_vec(env_id, num_envs=episodes, dtype=torch.float64, numpy=True, **env_kwargs)
     E = episodes
     success = np.zeros(E, bool)
