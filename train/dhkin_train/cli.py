@@ -23,7 +23,14 @@ from dhkin.errors import DHKinError
 
 __all__ = ["main"]
 
-_COMMANDS = ("._cmd_demo", "._cmd_train")
+_COMMANDS = (
+    "._cmd_demo",
+    "._cmd_train",
+    "._cmd_robots",
+    "._cmd_kinematics",
+    "._cmd_plan",
+    "._cmd_render",
+)
 """The modules that register subcommands, in the order ``dhkin --help`` lists them."""
 
 
