@@ -10,6 +10,7 @@ stderr.
 from __future__ import annotations
 
 import io
+import itertools
 import json
 import math
 import os
@@ -117,12 +118,14 @@ def test_fk_file_and_stdin_give_a_batch(
     rng = np.random.default_rng(0)
     q = rng.uniform(-1.0, 1.0, (5, 6))
     path = tmp_path / "q.txt"
-    path.write_text("# five configurations\n" + "\n".join(", ".join(map(repr, r)) for r in q.tolist()))
+    path.write_text(
+        "# five configurations\n" + "\n".join(", ".join(map(repr, r)) for r in q.tolist())
+    )
     from_file = run_json(capsys, "fk", "puma560_corke", str(path))
     monkeypatch.setattr(sys, "stdin", io.StringIO(json.dumps(q.tolist())))
     from_stdin = run_json(capsys, "fk", "puma560_corke", "-")
     assert from_file == from_stdin and len(from_file) == 5
-    for row, qi in zip(from_file, q):
+    for row, qi in zip(from_file, q, strict=True):
         np.testing.assert_allclose(row["T"], puma().fkine(qi).A, atol=1e-9)
 
 
@@ -188,7 +191,7 @@ def test_ik_numeric_success_rate_on_random_poses(
     solved = [r["success"] for r in out]
     assert status == (0 if all(solved) else 1)
     assert sum(solved) >= 19  # 20 reachable poses, 8 seeds each
-    for r, Ti in zip(out, T):
+    for r, Ti in zip(out, T, strict=True):
         if r["success"]:  # the answer's FK, by Robotics Toolbox, is the pose asked for
             A = puma().fkine(np.array(r["q"])).A
             assert np.linalg.norm(A[:3, 3] - Ti[:3, 3]) < 1e-4
@@ -230,8 +233,20 @@ def test_ik_unreachable_exits_1_and_says_so(capsys: pytest.CaptureFixture[str]) 
     [
         (["ik", "puma560", "--pose", "0.1", "0.2"], "--pose: expected 3 or 6 numbers"),
         (["ik", "puma560", "--matrix", "1", "0"], "--matrix: expected 16 numbers"),
-        (["ik", "puma560", "--matrix", *"1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 2".split()], "--matrix: "),
-        (["ik", "stanford", "--pose", *"0.4 0 0.3 0 0 0".split(), "--analytic"], "--analytic: "),
+        (
+            [
+                "ik",
+                "puma560",
+                "--matrix",
+                *(["1", "0", "0", "0", "0", "1", "0", "0"] * 2)[:-1],
+                "2",
+            ],
+            "--matrix: ",
+        ),
+        (
+            ["ik", "stanford", "--pose", "0.4", "0", "0.3", "0", "0", "0", "--analytic"],
+            "--analytic: ",
+        ),
         (["ik", "puma560", "--pose", "0.4", "0", "0.3", "--q0", "0"], "--q0: expected 6 joint"),
     ],
 )
@@ -255,9 +270,7 @@ def _segment_point_distance(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> floa
     return float(np.linalg.norm(a + t * (b - a) - p))
 
 
-def test_plan_path_avoids_the_obstacles(
-    capsys: pytest.CaptureFixture[str], tmp_path: Path
-) -> None:
+def test_plan_path_avoids_the_obstacles(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     path = tmp_path / "obstacles.yaml"
     path.write_text(OBSTACLES)
     start, goal = ["0.0", "0.0"], ["2.0", "0.0"]  # straight through the sphere at (0, 0.75)
@@ -270,13 +283,16 @@ def test_plan_path_avoids_the_obstacles(
         wp = np.array(out["path"])
         np.testing.assert_allclose(wp[[0, -1]], [[0.0, 0.0], [2.0, 0.0]], atol=1e-12)
         # dense joint samples along the waypoints, links by hand (a1 = a2 = 0.5, radius 0.03)
-        s = np.concatenate([np.linspace(a, b, 200) for a, b in zip(wp[:-1], wp[1:])])
+        s = np.concatenate([np.linspace(a, b, 200) for a, b in itertools.pairwise(wp)])
         elbow = 0.5 * np.stack([np.cos(s[:, 0]), np.sin(s[:, 0])], axis=1)
         tool = elbow + 0.5 * np.stack([np.cos(s.sum(1)), np.sin(s.sum(1))], axis=1)
         centre = np.array([0.0, 0.75])
         clear = [
-            min(_segment_point_distance(np.zeros(2), e, centre), _segment_point_distance(e, t, centre))
-            for e, t in zip(elbow, tool)
+            min(
+                _segment_point_distance(np.zeros(2), e, centre),
+                _segment_point_distance(e, t, centre),
+            )
+            for e, t in zip(elbow, tool, strict=True)
         ]
         assert min(clear) > 0.1 + 0.03 - 1e-6
         # the box [-0.75, -0.55] x [-0.6, -0.4]: no point of either link comes within 0.03 m
@@ -366,10 +382,28 @@ def test_render_png_is_the_last_frame(capsys: pytest.CaptureFixture[str], tmp_pa
     ("argv", "expected"),
     [
         (["render", "Nope-v0", "--policy", "analytic", "--out", "x.gif"], "ENV_ID: unknown env"),
-        (["render", "dhkin/Grind-v0", "--policy", "analytic", "--out", "x.gif"], "--policy analytic: "),
-        (["render", "dhkin/Grind-v0", "--policy", "/no/run", "--out", "x.gif"], "--policy: expected"),
+        (
+            ["render", "dhkin/Grind-v0", "--policy", "analytic", "--out", "x.gif"],
+            "--policy analytic: ",
+        ),
+        (
+            ["render", "dhkin/Grind-v0", "--policy", "/no/run", "--out", "x.gif"],
+            "--policy: expected",
+        ),
         (["render", "dhkin/Grind-v0", "--policy", "resolved-rate", "--out", "x.bmp"], "--out: "),
-        (["render", "dhkin/Grind-v0", "--policy", "resolved-rate", "--out", "x.gif", "--steps", "0"], "--steps: "),
+        (
+            [
+                "render",
+                "dhkin/Grind-v0",
+                "--policy",
+                "resolved-rate",
+                "--out",
+                "x.gif",
+                "--steps",
+                "0",
+            ],
+            "--steps: ",
+        ),
     ],
 )
 def test_render_errors_name_the_argument(
@@ -397,6 +431,7 @@ def test_render_a_run_folder(capsys: pytest.CaptureFixture[str], tmp_path: Path)
     out = tmp_path / "ppo.gif"
     assert main(["render", "PlanarReach-v0", "--policy", str(run), "--out", str(out),
                  "--steps", "6"]) == 0  # fmt: skip
+    assert str(out) in capsys.readouterr().out
     with Image.open(out) as gif:
         assert gif.n_frames >= 2
     err = error_line(capsys, "render", "PumaReach-v0", "--policy", str(run), "--out", str(out))
@@ -406,7 +441,9 @@ def test_render_a_run_folder(capsys: pytest.CaptureFixture[str], tmp_path: Path)
 # --- the console entry point, one process per subcommand ------------------------------------
 
 
-def _dhkin(*argv: str, stdin: str = "", cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+def _dhkin(
+    *argv: str, stdin: str = "", cwd: Path | None = None
+) -> subprocess.CompletedProcess[str]:
     env = dict(os.environ)
     paths = [str(ROOT / p) for p in ("src", "envs", "train")]
     env["PYTHONPATH"] = os.pathsep.join([*paths, env.get("PYTHONPATH", "")])
@@ -425,7 +462,17 @@ def _dhkin(*argv: str, stdin: str = "", cwd: Path | None = None) -> subprocess.C
         ["jacobian", "planar2r", "-", "--json"],
         ["ik", "planar2r", "--pose", "-", "--json"],
         ["plan", "planar2r", "--start", "0", "0", "--goal", "1", "0", "--obstacles", "-", "--json"],
-        ["render", "PlanarReach-v0", "--policy", "numeric", "--out", "r.gif", "--steps", "3", "--json"],
+        [
+            "render",
+            "PlanarReach-v0",
+            "--policy",
+            "numeric",
+            "--out",
+            "r.gif",
+            "--steps",
+            "3",
+            "--json",
+        ],
     ],
     ids=lambda a: a[0],
 )

@@ -123,7 +123,9 @@ def _rows_of_text(text: str, argument: str) -> list[list[float]]:
         try:
             data = json.loads(stripped)
         except json.JSONDecodeError as err:
-            raise InputValueError(f"{argument}: invalid JSON ({err.msg}, line {err.lineno})")
+            raise InputValueError(
+                f"{argument}: invalid JSON ({err.msg}, line {err.lineno})"
+            ) from None
         rows = data if data and all(isinstance(r, list) for r in data) else [data]
         out = []
         for row in rows:
@@ -182,9 +184,7 @@ def read_rows(
         if len(row) not in widths:
             expected = " or ".join(str(w) for w in widths)
             where = f" (row {i + 1})" if batch else ""
-            raise InputShapeError(
-                f"{argument}: expected {expected} {what}, got {len(row)}{where}"
-            )
+            raise InputShapeError(f"{argument}: expected {expected} {what}, got {len(row)}{where}")
     if len({len(r) for r in rows}) > 1:
         raise InputShapeError(f"{argument}: expected rows of one length, got {len(rows)} rows")
     return np.asarray(rows, dtype=np.float64), batch
@@ -210,4 +210,3 @@ def emit(args: argparse.Namespace, data: Any, text: Callable[[], str]) -> None:
         print(json.dumps(data, indent=2, allow_nan=False))
     else:
         print(text())
-

@@ -46,7 +46,9 @@ def register(sub: Any) -> None:
     _joint_args(fk)
     fk.set_defaults(handler=_fk)
 
-    jac = add_parser(sub, "jacobian", "the geometric Jacobian (6 x n) at joint values", _JAC_EXAMPLE)
+    jac = add_parser(
+        sub, "jacobian", "the geometric Jacobian (6 x n) at joint values", _JAC_EXAMPLE
+    )
     _joint_args(jac)
     jac.add_argument(
         "--frame",
@@ -63,7 +65,7 @@ def register(sub: Any) -> None:
         "--pose",
         nargs="+",
         metavar="V",
-        help="X Y Z (m, position only) or X Y Z RX RY RZ (rotation vector, rad); or a file, - for stdin",
+        help="X Y Z (m, position only) or X Y Z RX RY RZ (rotation vector, rad), a file, or -",
     )
     target.add_argument(
         "--matrix",
@@ -164,7 +166,7 @@ def _jacobian(args: argparse.Namespace) -> int:
         out = []
         for d in data:
             out.append(f"{robot.name} at q = [{fmt(d['q'], 4)}], {args.frame} frame")
-            out += [f"  {lab}  {fmt(row)}" for lab, row in zip(labels, d["J"])]
+            out += [f"  {lab}  {fmt(row)}" for lab, row in zip(labels, d["J"], strict=True)]
         return "\n".join(out)
 
     emit(args, _rows(data, batch), text)
@@ -191,7 +193,7 @@ def _targets(args: argparse.Namespace) -> tuple[torch.Tensor | None, torch.Tenso
 def _angles(robot: Any, q: torch.Tensor, deg: bool) -> list[float]:
     vals = q.tolist()
     if deg:
-        vals = [math.degrees(v) if rev else v for v, rev in zip(vals, robot.revolute)]
+        vals = [math.degrees(v) if rev else v for v, rev in zip(vals, robot.revolute, strict=True)]
     return vals
 
 
@@ -233,7 +235,8 @@ def _ik(args: argparse.Namespace) -> int:
             out = []
             for d in data:
                 ok = sum(b["valid"] for b in d["branches"])
-                out.append(f"{robot.name}: {ok} of {len(d['branches'])} closed-form branches valid ({unit})")
+                k = len(d["branches"])
+                out.append(f"{robot.name}: {ok} of {k} closed-form branches valid ({unit})")
                 out += [
                     f"  {b['branch']:<14} " + (fmt(b["q"]) if b["valid"] else "invalid")
                     for b in d["branches"]

@@ -137,7 +137,7 @@ def _run(args: argparse.Namespace) -> int:
     if sum(stdin) > 1:
         raise InputValueError("--start, --goal, --obstacles: at most one of them can read stdin")
     for option, value in (("--time-limit", args.time_limit), ("--margin", args.margin)):
-        if not (math.isfinite(value) and (value > 0 or option == "--margin" and value == 0)):
+        if not (math.isfinite(value) and (value > 0 or (option == "--margin" and value == 0))):
             raise InputValueError(f"{option}: expected a finite number > 0, got {value}")
     q = {}
     for name in ("start", "goal"):
@@ -145,7 +145,9 @@ def _run(args: argparse.Namespace) -> int:
         if batch and len(rows) != 1:
             raise InputValueError(f"--{name}: expected one configuration, got {len(rows)} rows")
         q[name] = rows[0]
-    obstacles = [] if args.obstacles is None else read_obstacles(read_text(args.obstacles, "--obstacles"))
+    obstacles = (
+        [] if args.obstacles is None else read_obstacles(read_text(args.obstacles, "--obstacles"))
+    )
     try:
         res = dhkin.planning.plan(
             robot,

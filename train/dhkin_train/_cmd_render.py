@@ -1,8 +1,9 @@
 """``dhkin render``: record an episode of an env driven by a trained run or an IK controller.
 
 The policy is a run folder (:func:`dhkin_train.load_policy`, with the run's ``env_kwargs``) or
-one of the controllers of :mod:`dhkin_envs`: ``analytic`` (:class:`~dhkin_envs.AnalyticIKController`),
-``numeric`` (:class:`~dhkin_envs.NumericIKController`) and ``resolved-rate``
+one of the controllers of :mod:`dhkin_envs`: ``analytic``
+(:class:`~dhkin_envs.AnalyticIKController`), ``numeric`` (:class:`~dhkin_envs.NumericIKController`)
+and ``resolved-rate``
 (:class:`~dhkin_envs.ResolvedRateController`, for ``dhkin/Grind-v0``). The file's suffix picks
 the format: ``.gif`` (Pillow) or ``.mp4`` (the ``video`` extra) through
 :func:`dhkin_envs.render.record`, or ``.png`` for the episode's last frame.
@@ -98,13 +99,11 @@ def _png(env: Any, policy: Any, out: Path, *, seed: int, episodes: int, steps: i
 
     from dhkin_envs._record import _frames
 
-    frames = _frames(
-        env, policy, seed=seed, episodes=episodes, deterministic=True, max_steps=steps
-    )
+    frames = _frames(env, policy, seed=seed, episodes=episodes, deterministic=True, max_steps=steps)
     try:
-        last = None
-        for last in frames:
-            pass
+        last = next(frames)  # the frame after the reset: there is always one
+        for frame in frames:
+            last = frame
     finally:
         frames.close()
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -130,7 +129,9 @@ def _run(args: argparse.Namespace) -> int:
     env_id = _env_id(args.env_id)
     out = Path(args.out)
     if out.suffix.lower() not in _SUFFIXES:
-        raise InputValueError(f"--out: expected a file ending in .gif, .mp4 or .png, got {args.out!r}")
+        raise InputValueError(
+            f"--out: expected a file ending in .gif, .mp4 or .png, got {args.out!r}"
+        )
     for option, value in (("--steps", args.steps), ("--episodes", args.episodes)):
         if value < 1:
             raise InputValueError(f"{option}: expected an integer >= 1, got {value}")

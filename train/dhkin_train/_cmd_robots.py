@@ -62,7 +62,7 @@ def reach(robot: Any, *, samples: int = 4096, refine: int = 16, steps: int = 60)
 
     gen = torch.Generator().manual_seed(0)
     try:
-        q, p = sample_workspace(robot, samples, generator=gen)
+        q, _ = sample_workspace(robot, samples, generator=gen)
     except InputValueError:  # a prismatic joint without limits
         return math.inf
     lim = robot.qlim.to(torch.float64)
@@ -148,7 +148,9 @@ def _table(rows: list[dict[str, Any]]) -> str:
     ]
     widths = [max(len(h), *(len(c[i]) for c in cells)) for i, h in enumerate(head)]
     lines = [head, tuple("-" * w for w in widths), *cells]
-    return "\n".join("  ".join(c.ljust(w) for c, w in zip(line, widths)).rstrip() for line in lines)
+    return "\n".join(
+        "  ".join(c.ljust(w) for c, w in zip(line, widths, strict=True)).rstrip() for line in lines
+    )
 
 
 def _run(args: argparse.Namespace) -> int:
