@@ -68,10 +68,13 @@ def test_robots_json_columns_come_from_the_tables(capsys: pytest.CaptureFixture[
     # textbook reach: the sum of the link lengths of a planar arm (0.5 + 0.5; 0.4 + 0.3 + 0.2)
     assert by["planar2r"]["reach_m"] == pytest.approx(1.0, abs=1e-4)
     assert by["planar3r"]["reach_m"] == pytest.approx(0.9, abs=1e-4)
-    # Robotics Toolbox's reach is the bound sum(|a| + |d|); the stretched arm (qs) lies within
-    bound = puma().reach
-    stretched = float(np.linalg.norm(puma().fkine(puma().qs).t))
-    assert stretched - 1e-4 <= by["puma560_corke"]["reach_m"] <= bound
+    # the farthest of 3000 random configurations by Robotics Toolbox bounds it from below, and
+    # rtb's own reach, the bound sum(|a| + |d|), lies well above the true one
+    lo, hi = puma().qlim
+    q = np.random.default_rng(0).uniform(lo, hi, (3000, 6))
+    sampled = np.linalg.norm(np.array(puma().fkine(q).A)[:, :3, 3], axis=1).max()
+    assert sampled - 1e-4 <= by["puma560_corke"]["reach_m"] <= sampled + 0.02
+    assert by["puma560_corke"]["reach_m"] < puma().reach - 0.1
     assert (by["planar2r"]["closed_form"], by["puma560_corke"]["closed_form"]) == ("2r", "puma")
     assert by["stanford"]["closed_form"] is None
     assert (by["stanford"]["joints"], by["stanford"]["types"]) == (6, "RRPRRR")
@@ -79,6 +82,15 @@ def test_robots_json_columns_come_from_the_tables(capsys: pytest.CaptureFixture[
         table = yaml.safe_load(dhkin.robots.robot_path(name).read_text())
         assert row["source"] == table["description"]
         assert row["convention"] == table["convention"]
+
+
+def test_robots_of_a_yaml_path(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    arm = dhkin.DHRobot([dhkin.Revolute(a=0.7), dhkin.Revolute(a=0.2)], name="my_arm")
+    path = tmp_path / "my_arm.yaml"
+    path.write_text(arm.to_yaml(description="made in a test"))
+    (row,) = run_json(capsys, "robots", str(path))
+    assert row["name"] == "my_arm" and row["source"] == "made in a test"
+    assert row["reach_m"] == pytest.approx(0.9, abs=1e-4) and row["closed_form"] == "2r"
 
 
 def test_robots_unknown_name_is_one_line(capsys: pytest.CaptureFixture[str]) -> None:
@@ -211,6 +223,17 @@ def test_ik_matrix_and_analytic_branches(capsys: pytest.CaptureFixture[str]) -> 
     assert any(np.allclose(b["q"], q[0], atol=1e-6) for b in valid)  # the branch it came from
 
 
+def test_ik_matrix_file_of_four_lines(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    _, T = _random_targets(2, seed=5)
+    path = tmp_path / "T.txt"
+    path.write_text("\n".join(" ".join(map(repr, row)) for row in T.reshape(-1, 4).tolist()))
+    out = run_json(capsys, "ik", "puma560_corke", "--matrix", str(path), "--analytic")
+    assert len(out) == 2
+    for r, Ti in zip(out, T, strict=True):
+        for b in (b for b in r["branches"] if b["valid"]):
+            np.testing.assert_allclose(puma().fkine(np.array(b["q"])).A, Ti, atol=1e-7)
+
+
 def test_ik_planar_position_only_analytic(capsys: pytest.CaptureFixture[str]) -> None:
     out = run_json(capsys, "ik", "planar2r", "--pose", "0.6", "0.3", "0", "--analytic", "--deg")
     assert [b["branch"] for b in out["branches"]] == ["up", "down"]
@@ -233,6 +256,7 @@ def test_ik_unreachable_exits_1_and_says_so(capsys: pytest.CaptureFixture[str]) 
     [
         (["ik", "puma560", "--pose", "0.1", "0.2"], "--pose: expected 3 or 6 numbers"),
         (["ik", "puma560", "--matrix", "1", "0"], "--matrix: expected 16 numbers"),
+        (["ik", "puma560", "--matrix", "1", "0", "0", "0"], "--matrix: expected 16 numbers"),
         (
             [
                 "ik",
@@ -404,6 +428,10 @@ def test_render_png_is_the_last_frame(capsys: pytest.CaptureFixture[str], tmp_pa
             ],
             "--steps: ",
         ),
+        (
+            ["render", "Grind-v0", "--policy", "resolved-rate", "--out", "x.gif", "--fps", "0"],
+            "--fps: ",
+        ),
     ],
 )
 def test_render_errors_name_the_argument(
@@ -499,6 +527,23 @@ def test_errors_as_a_process_are_one_line_with_status_2() -> None:
     proc = _dhkin("fk", "puma560", "0", "1")
     assert proc.returncode == 2 and proc.stdout == ""
     assert proc.stderr == "dhkin fk: error: Q: expected 6 joint values for puma560, got 2\n"
+
+
+@pytest.mark.parametrize(
+    ("argv", "expected"),
+    [
+        (["fk"], "dhkin fk: error: the following arguments are required: ROBOT, Q"),
+        (["render", "x", "--policy", "a", "--out", "f", "--steps", "abc"], "argument --steps"),
+        (["jacobian", "planar2r", "0", "0", "--frame", "up"], "argument --frame: invalid choice"),
+    ],
+)
+def test_usage_errors_are_one_line(
+    capsys: pytest.CaptureFixture[str], argv: list[str], expected: str
+) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and err.count("\n") == 1 and expected in err
 
 
 @pytest.mark.parametrize("command", ["robots", "fk", "jacobian", "ik", "plan", "render"])

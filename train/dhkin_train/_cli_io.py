@@ -25,7 +25,7 @@ import re
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -45,6 +45,14 @@ __all__ = [
 _SPLIT = re.compile(r"[\s,]+")
 
 
+class _OneLineParser(argparse.ArgumentParser):
+    """A parser whose usage errors are one line (``dhkin fk: error: argument --deg: ...``)."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print ``message`` as one line on stderr and exit with status 2."""
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def add_parser(sub: Any, name: str, help_text: str, example: str) -> argparse.ArgumentParser:
     """A subcommand parser whose ``--help`` ends with ``example`` (kept as written).
 
@@ -55,7 +63,8 @@ def add_parser(sub: Any, name: str, help_text: str, example: str) -> argparse.Ar
         example: Example command lines, shown under "example:".
 
     Returns:
-        The parser.
+        The parser; its usage errors (a missing or malformed option) are one line on stderr,
+        status 2.
     """
     parser: argparse.ArgumentParser = sub.add_parser(
         name,
@@ -64,6 +73,7 @@ def add_parser(sub: Any, name: str, help_text: str, example: str) -> argparse.Ar
         epilog="example:\n" + "\n".join(f"  {line}" for line in example.strip().splitlines()),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    parser.__class__ = _OneLineParser  # the same parser; only its error() differs
     return parser
 
 
@@ -200,7 +210,7 @@ def _is_number(token: str) -> bool:
 
 def fmt(values: Any, digits: int = 6) -> str:
     """Numbers as a fixed-point text row (``'0.431800  0.000000'``), -0 written as 0."""
-    flat = np.atleast_1d(np.asarray(values, dtype=np.float64)) + 0.0
+    flat = np.round(np.atleast_1d(np.asarray(values, dtype=np.float64)), digits) + 0.0
     return "  ".join(f"{v: .{digits}f}" for v in flat)
 
 

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from dhkin.errors import DHKinError
+from dhkin.errors import DHKinError, InputShapeError
 
 from ._cli_io import add_json, add_parser, emit, fmt, load_robot_arg, named, read_rows
 
@@ -79,7 +79,9 @@ def register(sub: Any) -> None:
     ik.add_argument("--q0", nargs="+", metavar="Q", help="warm start for numeric IK (rad)")
     ik.add_argument("--seeds", type=int, default=8, help="numeric IK seeds per target (8)")
     ik.add_argument("--seed", type=int, default=0, help="random seed of numeric IK (0)")
-    ik.add_argument("--deg", action="store_true", help="print joint values in degrees")
+    ik.add_argument(
+        "--deg", action="store_true", help="revolute joint values (--q0, answers) in degrees"
+    )
     add_json(ik)
     ik.set_defaults(handler=_ik)
 
@@ -178,7 +180,14 @@ def _targets(args: argparse.Namespace) -> tuple[torch.Tensor | None, torch.Tenso
     import dhkin
 
     if args.matrix is not None:
-        rows, batch = read_rows(args.matrix, "--matrix", 16, what="numbers (a 4x4 row by row)")
+        widths = (16, 4) if len(args.matrix) == 1 else 16  # a file may hold 4 lines of 4
+        rows, batch = read_rows(args.matrix, "--matrix", widths, what="numbers (a 4x4 by rows)")
+        if rows.shape[1] == 4:
+            if len(rows) % 4:
+                raise InputShapeError(
+                    f"--matrix: expected 16 numbers (a 4x4 by rows), got {rows.size}"
+                )
+            rows = rows.reshape(-1, 16)
         return torch.from_numpy(rows).reshape(-1, 4, 4), None, batch
     rows, batch = read_rows(args.pose, "--pose", (3, 6), what="numbers (X Y Z [RX RY RZ])")
     t = torch.from_numpy(rows)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -84,13 +85,15 @@ def _policy(text: str, env_id: str) -> tuple[Any, dict[str, Any]]:
 
     try:
         config = RunDir(text).read_config()
+        if config.get("env_id") != env_id:
+            raise InputValueError(
+                f"ENV_ID: the run {text!r} was trained on {config.get('env_id')!r}, not {env_id!r}"
+            )
         policy = load_policy(text)
+    except InputValueError:
+        raise
     except DHKinError as err:
         raise named(err, "--policy") from None
-    if config.get("env_id") != env_id:
-        raise InputValueError(
-            f"ENV_ID: the run {text!r} was trained on {config.get('env_id')!r}, not {env_id!r}"
-        )
     return policy, dict(config.get("env_kwargs") or {})
 
 
@@ -135,6 +138,8 @@ def _run(args: argparse.Namespace) -> int:
     for option, value in (("--steps", args.steps), ("--episodes", args.episodes)):
         if value < 1:
             raise InputValueError(f"{option}: expected an integer >= 1, got {value}")
+    if args.fps is not None and not (math.isfinite(args.fps) and args.fps > 0):
+        raise InputValueError(f"--fps: expected a finite number > 0, got {args.fps}")
     policy, kwargs = _policy(args.policy, env_id)
     env = gym.make(env_id, render_mode="rgb_array", **kwargs)
     try:
