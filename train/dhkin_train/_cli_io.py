@@ -53,7 +53,9 @@ class _OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def add_parser(sub: Any, name: str, help_text: str, example: str) -> argparse.ArgumentParser:
+def add_parser(
+    sub: Any, name: str, help_text: str, example: str, note: str | None = None
+) -> argparse.ArgumentParser:
     """A subcommand parser whose ``--help`` ends with ``example`` (kept as written).
 
     Args:
@@ -61,6 +63,7 @@ def add_parser(sub: Any, name: str, help_text: str, example: str) -> argparse.Ar
         name: The subcommand.
         help_text: One line for ``dhkin --help`` and the parser's description.
         example: Example command lines, shown under "example:".
+        note: A line shown after the examples (such as the exit statuses), or None.
 
     Returns:
         The parser; its usage errors (a missing or malformed option) are one line on stderr,
@@ -70,7 +73,9 @@ def add_parser(sub: Any, name: str, help_text: str, example: str) -> argparse.Ar
         name,
         help=help_text,
         description=help_text,
-        epilog="example:\n" + "\n".join(f"  {line}" for line in example.strip().splitlines()),
+        epilog="example:\n"
+        + "\n".join(f"  {line}" for line in example.strip().splitlines())
+        + (f"\n\n{note}" if note else ""),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.__class__ = _OneLineParser  # the same parser; only its error() differs

@@ -36,8 +36,8 @@ dhkin ik puma560 --pose 0.4 0.2 0.3 3.1416 0 0          # position and rotation 
 dhkin ik puma560 --pose 0.4 0.2 0.3 3.1416 0 0 --analytic
 dhkin ik planar2r --pose 0.6 0.3 0 --analytic           # position only
 dhkin ik ur5 --matrix 1 0 0 0.4  0 -1 0 0.1  0 0 -1 0.3  0 0 0 1 --json
-dhkin ik puma560 --pose targets.txt                     # one target per line: a batch
-exit status: 0 when every target is solved, 1 when one is not"""
+dhkin ik puma560 --pose targets.txt                     # one target per line: a batch"""
+_IK_NOTE = "exit status: 0 when every target is solved, 1 when one is not, 2 for bad input"
 
 
 def register(sub: Any) -> None:
@@ -58,7 +58,9 @@ def register(sub: Any) -> None:
     )
     jac.set_defaults(handler=_jacobian)
 
-    ik = add_parser(sub, "ik", "inverse kinematics: joint values for a tool pose", _IK_EXAMPLE)
+    ik = add_parser(
+        sub, "ik", "inverse kinematics: joint values for a tool pose", _IK_EXAMPLE, _IK_NOTE
+    )
     ik.add_argument("robot", metavar="ROBOT", help="built-in name or YAML path")
     target = ik.add_mutually_exclusive_group(required=True)
     target.add_argument(
@@ -284,7 +286,12 @@ def _ik(args: argparse.Namespace) -> int:
                 out += [
                     f"{robot.name}: {status} in {d['iterations']} iterations",
                     f"  q ({unit}): {fmt(d['q'])}",
-                    f"  position error {d['pos_err']:.3g} m, rotation error {d['rot_err']:.3g} rad",
+                    f"  position error {d['pos_err']:.3g} m, "
+                    + (
+                        "position-only target"
+                        if pos is not None
+                        else f"rotation error {d['rot_err']:.3g} rad"
+                    ),
                 ]
             return "\n".join(out)
 

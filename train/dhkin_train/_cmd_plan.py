@@ -30,13 +30,13 @@ __all__ = ["read_obstacles", "register"]
 
 _EXAMPLE = """\
 dhkin plan planar2r --start 0.8 -1.2 --goal 2.0 0.5 --obstacles obstacles.yaml
-dhkin plan puma560 --start qz --goal 90 -30 120 0 45 0 --deg --obstacles - --json < obs.yaml
-exit status: 0 when a path is found, 1 when not (the reason is printed)"""
+dhkin plan puma560 --start qz --goal 90 -30 120 0 45 0 --deg --obstacles - --json < obs.yaml"""
+_NOTE = "exit status: 0 when a path is found, 1 when not (the reason is printed), 2 for bad input"
 
 
 def register(sub: Any) -> None:
     """Add the ``plan`` subcommand to ``sub`` (argparse's subparsers)."""
-    p = add_parser(sub, "plan", "a collision-free joint-space path (RRT-Connect)", _EXAMPLE)
+    p = add_parser(sub, "plan", "a collision-free joint-space path (RRT-Connect)", _EXAMPLE, _NOTE)
     p.add_argument("robot", metavar="ROBOT", help="built-in name or YAML path")
     for name in ("start", "goal"):
         p.add_argument(
