@@ -29,6 +29,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 
+from dhkin.dh import DHRobot
 from dhkin.errors import DHKinError, InputShapeError, InputValueError
 
 __all__ = [
@@ -92,7 +93,7 @@ def named(err: DHKinError, argument: str) -> DHKinError:
     return type(err)(f"{argument}: {err}")
 
 
-def load_robot_arg(text: str) -> Any:
+def load_robot_arg(text: str) -> DHRobot:
     """Load the ``ROBOT`` argument: a built-in name or a YAML path.
 
     Raises:

@@ -14,11 +14,12 @@ from typing import Any
 import numpy as np
 import torch
 
+from dhkin.dh import DHRobot
 from dhkin.errors import DHKinError, InputShapeError
 
 from ._cli_io import add_json, add_parser, emit, fmt, load_robot_arg, named, read_rows
 
-__all__ = ["register"]
+__all__ = ["joints", "register"]
 
 _FK_EXAMPLE = """\
 dhkin fk puma560 0 -0.5 1.2 0 0.3 0
@@ -100,10 +101,19 @@ def _joint_args(p: argparse.ArgumentParser) -> None:
     add_json(p)
 
 
-def joints(robot: Any, tokens: list[str], argument: str, deg: bool) -> tuple[torch.Tensor, bool]:
-    """Joint rows (B, n) float64 in rad and m from ``tokens``, and whether they are a batch.
+def joints(
+    robot: DHRobot, tokens: list[str], argument: str, deg: bool
+) -> tuple[torch.Tensor, bool]:
+    """Joint values from an argument's tokens (see :func:`~dhkin_train._cli_io.read_rows`).
 
-    ``deg`` scales the revolute columns of given numbers (not named configurations).
+    Args:
+        robot: The robot, for n, its joint types and its named configurations.
+        tokens: Numbers, or one of ``-``, a configuration name, a file.
+        argument: The argument's name for errors (``Q``, ``--start``).
+        deg: The numbers' revolute columns are degrees (named configurations are not scaled).
+
+    Returns:
+        ``(q, batch)``: (B, n) float64 rad and m, and whether the values came as a batch.
     """
     configs = dict(robot.configs)
     rows, batch = read_rows(
@@ -201,7 +211,7 @@ def _targets(args: argparse.Namespace) -> tuple[torch.Tensor | None, torch.Tenso
     return T, None, batch
 
 
-def _angles(robot: Any, q: torch.Tensor, deg: bool) -> list[float]:
+def _angles(robot: DHRobot, q: torch.Tensor, deg: bool) -> list[float]:
     vals = q.tolist()
     if deg:
         vals = [math.degrees(v) if rev else v for v, rev in zip(vals, robot.revolute, strict=True)]
@@ -215,6 +225,7 @@ def _ik(args: argparse.Namespace) -> int:
     T, pos, batch = _targets(args)
     argument = "--matrix" if args.matrix is not None else "--pose"
     unit = "deg, m" if args.deg else "rad, m"
+    data: list[dict[str, Any]]
     if args.analytic:
         if args.q0 is not None:
             raise dhkin.errors.InputValueError("--q0: numeric IK only; drop it with --analytic")

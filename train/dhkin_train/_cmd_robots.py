@@ -17,6 +17,7 @@ from typing import Any
 import torch
 import yaml
 
+from dhkin.dh import DHRobot
 from dhkin.errors import DHKinError, InputValueError
 
 from ._cli_io import add_json, add_parser, emit, load_robot_arg
@@ -41,7 +42,7 @@ def register(sub: Any) -> None:
     p.set_defaults(handler=_run)
 
 
-def reach(robot: Any, *, samples: int = 4096, refine: int = 16, steps: int = 60) -> float:
+def reach(robot: DHRobot, *, samples: int = 4096, refine: int = 16, steps: int = 60) -> float:
     """The robot's reach: the largest distance of the tool point from the base origin, m.
 
     The largest over ``samples`` uniform configurations inside the joint limits (seeded, so the
