@@ -2,8 +2,10 @@
 
 ``dhkin train CONFIG.yaml [--set key=value ...] [--run-dir DIR]`` trains a config into a run
 folder; ``dhkin train --resume RUN_DIR`` continues one from its last complete checkpoint;
-``dhkin export RUN_DIR --out FILE`` writes its deterministic policy; ``dhkin demo`` runs the
-main job. A config that cannot load exits with status 2 and one line naming the file and the
+``dhkin export RUN_DIR --out FILE`` writes its deterministic policy; ``dhkin compare`` runs
+policies and IK controllers on the same episodes; ``dhkin demo`` runs the main job (train,
+compare, gate). ``robots``, ``fk``, ``jacobian``, ``ik``, ``plan`` and ``render`` reach the
+library and the envs from the shell (docs/cli.md). A config that cannot load exits with status 2 and one line naming the file and the
 key, before any run folder is written.
 
 Each subcommand lives in a module of its own that provides ``register(subparsers)``: it adds
@@ -23,7 +25,15 @@ from dhkin.errors import DHKinError
 
 __all__ = ["main"]
 
-_COMMANDS = ("._cmd_demo", "._cmd_train", "._cmd_compare")
+_COMMANDS = (
+    "._cmd_demo",
+    "._cmd_train",
+    "._cmd_compare",
+    "._cmd_robots",
+    "._cmd_kinematics",
+    "._cmd_plan",
+    "._cmd_render",
+)
 """The modules that register subcommands, in the order ``dhkin --help`` lists them."""
 
 
