@@ -8,6 +8,7 @@ PUMA's wrist centre comes from the textbook closed form, not from dhkin's FK.
 from __future__ import annotations
 
 import math
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -290,6 +291,9 @@ def test_record_gif_frames_and_episode_starts(tmp_path: Path) -> None:
     policy = RecordingPolicy()
     out = record(env, policy, tmp_path / "sub" / "run.gif", seed=3, episodes=2)
     assert out == tmp_path / "sub" / "run.gif"
+    umask = os.umask(0)
+    os.umask(umask)
+    assert out.stat().st_mode & 0o777 == 0o666 & ~umask  # as open() would make it, not 0600
     frames = read_gif(out)
     assert len(frames) == 2 * (1 + 7)  # one frame after each reset and each step
     assert policy.starts == ([True] + [False] * 6) * 2

@@ -213,6 +213,9 @@ def record(
     os.close(fd)
     try:
         (_write_gif if suffix == ".gif" else _write_mp4)(frames, tmp, rate)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 would outlive the rename
         os.replace(tmp, out)
     except BaseException:
         with contextlib.suppress(OSError):

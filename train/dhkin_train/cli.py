@@ -5,8 +5,8 @@ folder; ``dhkin train --resume RUN_DIR`` continues one from its last complete ch
 ``dhkin export RUN_DIR --out FILE`` writes its deterministic policy; ``dhkin compare`` runs
 policies and IK controllers on the same episodes; ``dhkin demo`` runs the main job (train,
 compare, gate). ``robots``, ``fk``, ``jacobian``, ``ik``, ``plan`` and ``render`` reach the
-library and the envs from the shell (docs/cli.md). A config that cannot load exits with status 2 and one line naming the file and the
-key, before any run folder is written.
+library and the envs from the shell (docs/cli.md). A config that cannot load exits with
+status 2 and one line naming the file and the key, before any run folder is written.
 
 Each subcommand lives in a module of its own that provides ``register(subparsers)``: it adds
 its parser and sets ``handler``, a function of the parsed arguments returning the exit status.

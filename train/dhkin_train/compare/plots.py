@@ -125,11 +125,9 @@ def record_gif(
     from dhkin_envs import record
 
     name = f"{method.name}.gif"
-    tmp = out / f".tmp-{name}"
     env = gym.make(env_id, render_mode="rgb_array", **env_kwargs)
     try:
-        record(env, method.predictor, tmp, seed=seed)
+        record(env, method.predictor, out / name, seed=seed)  # atomic itself
     finally:
         env.close()
-    os.replace(tmp, out / name)
     return name
