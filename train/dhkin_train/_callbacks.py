@@ -6,6 +6,7 @@ an update, with nothing half collected.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from stable_baselines3.common.callbacks import BaseCallback
@@ -14,7 +15,7 @@ from ._episodes import run_episodes
 from ._metrics import Clock
 from .config import TrainConfig
 from .policy import RunPolicy
-from .run import RunDir
+from .run import Checkpoint, RunDir
 
 __all__ = ["RunCallback", "better", "normalized_predictor"]
 
@@ -43,11 +44,21 @@ class RunCallback(BaseCallback):
         cfg: The config.
         clock: The run's wall clock.
         best: The best score so far (restored on resume), or None.
+        on_checkpoint: Called with the run folder and each checkpoint once it is complete
+            (a sweep reports progress to Ray Tune through it); None for nothing.
     """
 
-    def __init__(self, run: RunDir, cfg: TrainConfig, clock: Clock, best: dict[str, Any] | None):
+    def __init__(
+        self,
+        run: RunDir,
+        cfg: TrainConfig,
+        clock: Clock,
+        best: dict[str, Any] | None,
+        on_checkpoint: Callable[[RunDir, Checkpoint], None] | None = None,
+    ):
         super().__init__()
         self.run, self.cfg, self.clock, self.best = run, cfg, clock, best
+        self.on_checkpoint = on_checkpoint
         self.next_checkpoint = 0
         self.next_eval = 0
         self.last_eval = -1
@@ -107,4 +118,6 @@ class RunCallback(BaseCallback):
             "wall_time_s": self.clock.now(),
             "best": self.best,
         }
-        self.run.save_checkpoint(self.model, self.model.get_env(), state)
+        ck = self.run.save_checkpoint(self.model, self.model.get_env(), state)
+        if self.on_checkpoint is not None:
+            self.on_checkpoint(self.run, ck)

@@ -12,6 +12,7 @@ and learns the remaining steps with ``reset_num_timesteps=False``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +25,9 @@ from ._lookup import algorithm_class
 from ._metrics import Clock, MetricsCSV
 from ._vec import make_train_env, wrap_normalize
 from .config import ConfigError, TrainConfig, load_config, parse_config
-from .run import RunDir
+from .run import Checkpoint, RunDir
+
+OnCheckpoint = Callable[[RunDir, Checkpoint], None]
 
 __all__ = ["resume", "train", "train_file"]
 
@@ -58,6 +61,7 @@ def _learn(
     best: dict[str, Any] | None,
     progress_bar: bool,
     fresh: bool,
+    on_checkpoint: OnCheckpoint | None = None,
 ) -> Any:
     from stable_baselines3.common.logger import Logger, TensorBoardOutputFormat
 
@@ -66,7 +70,7 @@ def _learn(
         folder=str(run.tb_dir), output_formats=[TensorBoardOutputFormat(str(run.tb_dir)), metrics]
     )
     model.set_logger(logger)
-    callback = RunCallback(run, cfg, clock, best)
+    callback = RunCallback(run, cfg, clock, best, on_checkpoint)
     remaining = cfg.n_timesteps - int(model.num_timesteps)
     try:
         if remaining > 0:
@@ -84,13 +88,19 @@ def _learn(
     return model
 
 
-def train(cfg: TrainConfig, run_dir: str | Path, progress_bar: bool = True) -> RunDir:
+def train(
+    cfg: TrainConfig,
+    run_dir: str | Path,
+    progress_bar: bool = True,
+    on_checkpoint: OnCheckpoint | None = None,
+) -> RunDir:
     """Train from a validated config into a new run folder.
 
     Args:
         cfg: The config (:func:`~dhkin_train.config.load_config`).
         run_dir: The run folder; it must not exist or be empty.
         progress_bar: Show SB3's progress bar (tqdm and rich).
+        on_checkpoint: Called with the run folder and each complete checkpoint, or None.
 
     Returns:
         The run folder.
@@ -102,7 +112,7 @@ def train(cfg: TrainConfig, run_dir: str | Path, progress_bar: bool = True) -> R
     policy = kwargs.pop("policy", _default_policy(venv))
     model = algorithm_class(cfg.algo)(policy, venv, seed=cfg.seed, verbose=0, **kwargs)
     try:
-        _learn(model, run, cfg, Clock(), None, progress_bar, fresh=True)
+        _learn(model, run, cfg, Clock(), None, progress_bar, True, on_checkpoint)
     finally:
         venv.close()
     return run
@@ -131,12 +141,15 @@ def train_file(
     return train(cfg, run_dir, progress_bar)
 
 
-def resume(run_dir: str | Path, progress_bar: bool = True) -> RunDir:
+def resume(
+    run_dir: str | Path, progress_bar: bool = True, on_checkpoint: OnCheckpoint | None = None
+) -> RunDir:
     """Continue a run from its last complete checkpoint.
 
     Args:
         run_dir: The run folder.
         progress_bar: Show the progress bar.
+        on_checkpoint: Called with the run folder and each complete checkpoint, or None.
 
     Returns:
         The run folder.
@@ -174,7 +187,8 @@ def resume(run_dir: str | Path, progress_bar: bool = True) -> RunDir:
             Clock(ck.state.get("wall_time_s", 0.0)),
             best,
             progress_bar,
-            fresh=False,
+            False,
+            on_checkpoint,
         )
     finally:
         venv.close()
