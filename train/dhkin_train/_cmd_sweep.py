@@ -19,13 +19,22 @@ def register(sub: Any) -> None:
     sw = sub.add_parser(
         "sweep",
         help="run seeds x a hyperparameter grid of training runs as Ray Tune trials",
-        description="Run every trial of a sweep config on Ray Tune, then measure each trial's "
+        description="Run every trial of a sweep config on Ray Tune, then measure each trial's\n"
         "best policy on held-out episodes and write report.md and results.csv.",
         epilog=_EXAMPLE,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     sw.add_argument("config", help="the sweep config (configs/sweeps/*.yaml)")
     sw.add_argument("--out", help="the sweep folder (default runs/sweeps/<name>)")
+    sw.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a training-config key in every trial, after the sweep's own set: "
+        "(dotted keys, YAML values); repeatable",
+    )
     sw.add_argument(
         "--address",
         help="join this Ray cluster (ray://HOST:PORT, HOST:PORT or auto) instead of starting "
@@ -42,7 +51,12 @@ def _sweep(args: argparse.Namespace) -> int:
     from .sweep import run_sweep
 
     res = run_sweep(
-        args.config, args.out, args.address, args.storage, verbose=0 if args.quiet else 1
+        args.config,
+        args.out,
+        args.address,
+        args.storage,
+        verbose=0 if args.quiet else 1,
+        overrides=args.overrides,
     )
     print(res.table, end="")
     if res.failed:

@@ -92,7 +92,7 @@ class ConfigSummary:
         seeds: Seeds whose trial finished.
         failed: Names of its trials that failed.
         success_mean: Mean over seeds of the held-out success rate.
-        t95: 95% t-interval of that mean over seeds (NaN with one seed).
+        t95: 95% t-interval of that mean over seeds, clipped to [0, 1] (NaN with one seed).
         successes: Successful episodes, all seeds together.
         episodes: Episodes, all seeds together.
         wilson95: 95% Wilson interval of the pooled success rate.
@@ -140,7 +140,7 @@ def summarize(
                 seeds=tuple(int(t["seed"]) for t in ok),
                 failed=tuple(str(t["trial"]) for t in mine if t["status"] != "ok"),
                 success_mean=mean,
-                t95=(lo, hi),
+                t95=(max(lo, 0.0), min(hi, 1.0)) if len(ok) > 1 else (lo, hi),
                 successes=k,
                 episodes=n,
                 wilson95=wilson_interval(k, n) if n else (math.nan, math.nan),
@@ -249,8 +249,8 @@ def write_report(
         "",
         "Success is each trial's best policy measured on held-out seeded episodes. Per "
         "configuration: the mean over seeds with its 95% t-interval (Student's t, n - 1 degrees "
-        "of freedom; empty with one seed), and the 95% Wilson interval of all its episodes "
-        "pooled.",
+        "of freedom, clipped to [0, 1]; n/a with one seed), and the 95% Wilson interval of all "
+        "its episodes pooled.",
         "",
         table(summaries),
     ]

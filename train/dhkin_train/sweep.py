@@ -25,9 +25,10 @@ checkpoint is complete; a marker file in its run folder makes it once.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import shutil
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -35,9 +36,9 @@ from typing import Any
 import yaml
 
 from ._sweep_report import summarize, table, write_report
-from .config import parse_config
+from .config import ConfigError, parse_config
 from .run import Checkpoint, RunDir, atomic_write_text
-from .sweep_config import SweepConfig, Trial, load_sweep_config, plan_trials
+from .sweep_config import SweepConfig, Trial, check_keys, load_sweep_config, plan_trials
 
 __all__ = ["FAIL_ONCE_ENV", "InjectedFailureError", "SweepResult", "run_sweep"]
 
@@ -205,6 +206,7 @@ def run_sweep(
     address: str | None = None,
     storage: str | None = None,
     verbose: int = 1,
+    overrides: Sequence[str] = (),
 ) -> SweepResult:
     """Run a sweep: every trial as a Ray Tune trial, then the report.
 
@@ -221,6 +223,8 @@ def run_sweep(
         storage: Tune's ``storage_path`` (its experiment state; a shared path or a URI such as
             ``s3://bucket/sweeps`` on a cluster), default the sweep folder.
         verbose: Tune's verbosity (0 silent, 1 status updates, 2 more).
+        overrides: ``key=value`` training-config overrides for every trial, applied after the
+            sweep config's ``set`` (a smaller budget for a smoke test, say).
 
     Returns:
         The sweep folder, report, table and failed trials.
@@ -230,9 +234,18 @@ def run_sweep(
             Ray starts).
     """
     sweep = load_sweep_config(config_path)
+    if overrides:
+        check_keys([o.partition("=")[0] for o in overrides], sweep.source, "--set")
+        sweep = dataclasses.replace(sweep, overrides=(*sweep.overrides, *overrides))
     out_dir = (Path(out) if out is not None else Path("runs") / "sweeps" / sweep.name).resolve()
     trials = plan_trials(sweep, out_dir)
-    plan = _Plan({t.name: t for t in trials}, sweep, os.environ.get(FAIL_ONCE_ENV))
+    fail_once = os.environ.get(FAIL_ONCE_ENV) or None
+    if fail_once is not None and fail_once not in {t.name for t in trials}:
+        raise ConfigError(
+            f"{sweep.source}: {FAIL_ONCE_ENV}: no trial named {fail_once!r} "
+            f"(trials: {', '.join(t.name for t in trials)})"
+        )
+    plan = _Plan({t.name: t for t in trials}, sweep, fail_once)
 
     import ray
     from ray import tune

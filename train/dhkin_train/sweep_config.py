@@ -22,6 +22,7 @@ Ray starts. Every error is a :class:`~dhkin_train.config.ConfigError` whose one 
 from __future__ import annotations
 
 import itertools
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,6 +37,7 @@ __all__ = [
     "MeasureConfig",
     "SweepConfig",
     "Trial",
+    "check_keys",
     "load_sweep_config",
     "plan_trials",
 ]
@@ -148,7 +150,17 @@ def _is_int(v: Any) -> bool:
     return isinstance(v, int) and not isinstance(v, bool)
 
 
-def _check_keys(keys: Any, src: str, where: str) -> None:
+def check_keys(keys: Any, src: str, where: str) -> None:
+    """Refuse override keys that are not dotted names, or that a sweep sets itself.
+
+    Args:
+        keys: The keys.
+        src: The sweep file (for messages).
+        where: Where they come from (``grid``, ``set``, ``--set``).
+
+    Raises:
+        ConfigError: Naming the key.
+    """
     for key in keys:
         if not isinstance(key, str) or not key:
             raise ConfigError(f"{src}: {where}: expected dotted config keys, got {key!r}")
@@ -203,7 +215,7 @@ def load_sweep_config(path: str | Path) -> SweepConfig:
     base = data["train_config"]
     if not isinstance(base, str):
         raise ConfigError(f"{src}: train_config: expected a file name, got {base!r}")
-    base_path = Path(base) if Path(base).is_absolute() else p.parent / base
+    base_path = Path(os.path.normpath(base if Path(base).is_absolute() else p.parent / base))
     if not base_path.is_file():
         raise ConfigError(f"{src}: train_config: {base_path} not found")
     name = data.get("name", p.stem)
@@ -224,7 +236,7 @@ def load_sweep_config(path: str | Path) -> SweepConfig:
     grid_raw = data.get("grid") or {}
     if not isinstance(grid_raw, Mapping):
         raise ConfigError(f"{src}: grid: expected a mapping of dotted keys to lists of values")
-    _check_keys(grid_raw, src, "grid")
+    check_keys(grid_raw, src, "grid")
     grid: dict[str, tuple[Any, ...]] = {}
     for key, values in grid_raw.items():
         if not isinstance(values, list) or not values:
@@ -236,7 +248,7 @@ def load_sweep_config(path: str | Path) -> SweepConfig:
     set_raw = data.get("set") or {}
     if not isinstance(set_raw, Mapping):
         raise ConfigError(f"{src}: set: expected a mapping of dotted keys to values")
-    _check_keys(set_raw, src, "set")
+    check_keys(set_raw, src, "set")
     overrides = tuple(f"{k}={_yaml_value(v)}" for k, v in set_raw.items())
 
     num_cpus = data.get("num_cpus")
