@@ -125,13 +125,13 @@ def test_bad_sweep_config_exits_with_one_line(
 def ray_session() -> Iterator[None]:
     """One local Ray instance (2 CPUs, no dashboard) for the module's sweeps."""
     ray = pytest.importorskip("ray")
-    ray.init(num_cpus=2, include_dashboard=False)
+    ray.init(address="local", num_cpus=2, include_dashboard=False)
     yield
     ray.shutdown()
 
 
 @pytest.mark.slow
-def test_two_trial_sweep_reports_both(
+def test_two_trial_sweep_reports_both_and_reruns(
     ray_session: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     path = write_sweep(
@@ -168,6 +168,11 @@ def test_two_trial_sweep_reports_both(
         assert int(r["episodes"]) == 10 and r["success_t95_low"] == ""  # one seed: no t-interval
     report = (out / "report.md").read_text()
     assert "c0_seed0" in report and "c1_seed0" in report and "Best configuration: **c" in report
+
+    # the same sweep again over the same folder: the trials are trained already, only measured
+    assert main(["sweep", str(path), "--out", str(out), "--quiet"]) == 0
+    assert read_csv(out / "trials.csv") == trials
+    assert not (Path(trials[0]["run_dir"]) / "resumes.jsonl").exists()
 
 
 @pytest.mark.slow

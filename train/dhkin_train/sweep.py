@@ -107,8 +107,9 @@ def _reporter(trial: Trial, fail_once: str | None) -> Any:
 def run_trial(trial: Trial, sweep: SweepConfig, fail_once: str | None = None) -> dict[str, Any]:
     """Train one trial and measure its best policy on the held-out episodes.
 
-    The trial resumes its run folder when that has a complete checkpoint; a folder without one
-    (a start that died early) is removed and the trial starts afresh.
+    The trial resumes its run folder when that has a complete checkpoint short of the budget,
+    and only measures a run that is trained to the end; a folder without a checkpoint (a start
+    that died early) is removed and the trial starts afresh.
 
     Args:
         trial: The trial.
@@ -125,10 +126,12 @@ def run_trial(trial: Trial, sweep: SweepConfig, fail_once: str | None = None) ->
     run = RunDir(trial.run_dir)
     if run.config_file.is_file():
         run.remove_partial()
-        if run.latest_checkpoint() is not None:
-            resume(run.path, progress_bar=False, on_checkpoint=hook)
-        else:  # died before its first checkpoint: nothing to keep
+        ck = run.latest_checkpoint()
+        if ck is None:  # died before its first checkpoint: nothing to keep
             shutil.rmtree(run.path)
+        elif ck.step < int(run.read_config()["n_timesteps"]):
+            resume(run.path, progress_bar=False, on_checkpoint=hook)
+        # else: trained to the end already (a sweep run again): only measured again
     if not run.config_file.is_file():
         train(parse_config(trial.data, trial.source), run.path, False, hook)
     m = sweep.measure
