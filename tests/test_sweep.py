@@ -174,6 +174,12 @@ def test_two_trial_sweep_reports_both_and_reruns(
     assert read_csv(out / "trials.csv") == trials
     assert not (Path(trials[0]["run_dir"]) / "resumes.jsonl").exists()
 
+    # ... but not with another grid: c0_seed0's folder holds a run with learning_rate 0.001
+    changed = write_sweep(tmp_path, {"seeds": [0], "grid": {"learning_rate": [5.0e-4]}})
+    assert main(["sweep", str(changed), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "c0_seed0: learning_rate: the run folder holds" in err
+
 
 @pytest.mark.slow
 def test_injected_failure_resumes_from_checkpoint(

@@ -32,6 +32,7 @@ import yaml
 
 from .config import ConfigError, _read_yaml, apply_overrides, parse_config
 from .measure import MEASURE_SEED
+from .run import RunDir
 
 __all__ = [
     "MeasureConfig",
@@ -283,6 +284,19 @@ def load_sweep_config(path: str | Path) -> SweepConfig:
     )
 
 
+def _check_existing(run: RunDir, resolved: dict[str, Any]) -> None:
+    """A trial's run folder left by an earlier sweep must hold the same config (it is resumed)."""
+    if not run.config_file.is_file():
+        return
+    saved = run.read_config()
+    for key in sorted(set(saved) | set(resolved)):
+        if saved.get(key) != resolved.get(key):
+            raise ConfigError(
+                f"{run.path}: {key}: the run folder holds a run of another config ({key}: "
+                f"{saved.get(key)!r}, this sweep: {resolved.get(key)!r}); pick another --out"
+            )
+
+
 def plan_trials(sweep: SweepConfig, out: Path) -> list[Trial]:
     """Every trial of a sweep, its training config built and validated.
 
@@ -294,8 +308,9 @@ def plan_trials(sweep: SweepConfig, out: Path) -> list[Trial]:
         The trials, configuration by configuration, seeds in order.
 
     Raises:
-        ConfigError: When a trial's training config does not load: the line names the sweep
-            file, the trial and the key.
+        ConfigError: When a trial's training config does not load (the line names the sweep
+            file, the trial and the key), or when its run folder exists (an earlier sweep's,
+            to be resumed) and holds a different config.
     """
     base = _read_yaml(sweep.train_config)
     trials: list[Trial] = []
@@ -311,17 +326,7 @@ def plan_trials(sweep: SweepConfig, out: Path) -> list[Trial]:
             shown = ", ".join(f"{k}={v}" for k, v in values.items()) or "base config"
             source = f"{sweep.source} (trial {name}: {shown}; base {sweep.train_config})"
             data = apply_overrides(base, sets, source)
-            parse_config(data, source)
-            trials.append(
-                Trial(
-                    name,
-                    f"c{i}",
-                    values,
-                    seed,
-                    sets,
-                    data,
-                    (out / "trials" / name).resolve(),
-                    source,
-                )
-            )
+            run_dir = (out / "trials" / name).resolve()
+            _check_existing(RunDir(run_dir), parse_config(data, source).to_dict())
+            trials.append(Trial(name, f"c{i}", values, seed, sets, data, run_dir, source))
     return trials
