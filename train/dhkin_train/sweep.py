@@ -20,7 +20,8 @@ then runs each as one Ray Tune trial:
 
 Failure hook (tests). With the environment variable ``DHKIN_SWEEP_FAIL_ONCE=<trial name>``
 (read by the driver and handed to the trials), that trial raises once, right after its first
-checkpoint is complete; a marker file in its run folder makes it once.
+checkpoint is complete; with ``<trial name>:kill`` its worker process kills itself (SIGKILL)
+there instead. A marker file in its run folder makes it once.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import shutil
+import signal
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -95,11 +97,12 @@ def _reporter(trial: Trial, fail_once: str | None) -> Any:
             }
         )
         marker = run.path / _FAIL_MARKER
-        if fail_once == trial.name and not marker.exists():
+        name, _, how = (fail_once or "").partition(":")
+        if name == trial.name and not marker.exists():
             atomic_write_text(marker, f"failed after checkpoint {ck.path.name}\n")
-            raise InjectedFailureError(
-                f"{FAIL_ONCE_ENV}={trial.name}: failing after {ck.path.name}"
-            )
+            if how == "kill":  # the worker process dies, as on a lost node
+                os.kill(os.getpid(), signal.SIGKILL)
+            raise InjectedFailureError(f"{FAIL_ONCE_ENV}={fail_once}: failing after {ck.path.name}")
 
     return on_checkpoint
 
@@ -243,7 +246,7 @@ def run_sweep(
     out_dir = (Path(out) if out is not None else Path("runs") / "sweeps" / sweep.name).resolve()
     trials = plan_trials(sweep, out_dir)
     fail_once = os.environ.get(FAIL_ONCE_ENV) or None
-    if fail_once is not None and fail_once not in {t.name for t in trials}:
+    if fail_once is not None and fail_once.removesuffix(":kill") not in {t.name for t in trials}:
         raise ConfigError(
             f"{sweep.source}: {FAIL_ONCE_ENV}: no trial named {fail_once!r} "
             f"(trials: {', '.join(t.name for t in trials)})"
