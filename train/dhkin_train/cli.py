@@ -33,6 +33,7 @@ _COMMANDS = (
     "._cmd_kinematics",
     "._cmd_plan",
     "._cmd_render",
+    "._cmd_sweep",
 )
 """The modules that register subcommands, in the order ``dhkin --help`` lists them."""
 
