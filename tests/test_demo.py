@@ -27,6 +27,7 @@ def test_tiny_demo_trains_compares_and_the_gate_fails_it(
         folder = res.out / "compare" / name
         assert (folder / "report.md").is_file() and (folder / "results.csv").is_file()
     assert (res.out / "compare" / "planar_reach" / "ppo.gif").is_file()
+    assert not list((res.out / "compare" / "grind").glob("*.gif"))  # tiny: no Grind GIFs
     assert (res.out / "planar_reach_ppo" / "config.yaml").is_file()
     summary = (res.out / "summary.md").read_text()
     assert "| setup | 12 s |" in summary and "GATE FAILED" in summary

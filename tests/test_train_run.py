@@ -365,6 +365,11 @@ def test_torch_vectorization_trains_resumes_and_is_deterministic(tmp_path: Path)
     resume(run, progress_bar=False)
     assert RunDir(run).resumes()[0]["num_timesteps"] == 1024
     assert RunDir(run).latest_checkpoint().step == 2048  # type: ignore[union-attr]
+    # resuming a finished run is a no-op: no new rows, no new checkpoint
+    before = (run / "metrics.csv").read_text()
+    resume(run, progress_bar=False)
+    assert (run / "metrics.csv").read_text() == before
+    assert [c.step for c in RunDir(run).checkpoints()][-1] == 2048
 
 
 @pytest.mark.slow

@@ -42,7 +42,10 @@ class DemoBudget:
         grind: ``--set`` overrides of the Grind config.
         episodes: Episodes per method in the reach comparisons.
         grind_episodes: Episodes per method on Grind.
-        gif: Write one GIF per method.
+        gif: Write one GIF per method (reach comparisons).
+        grind_gif: Write one GIF per method on Grind (its episodes run up to 750 steps).
+        reach_sets: ``--set`` overrides of the reach comparisons (the tiny budget shortens
+            their episodes).
     """
 
     planar: tuple[str, ...] = ()
@@ -50,6 +53,8 @@ class DemoBudget:
     episodes: int = 500
     grind_episodes: int = 200
     gif: bool = True
+    grind_gif: bool = True
+    reach_sets: tuple[str, ...] = ()
 
 
 BUDGETS: dict[str, DemoBudget] = {
@@ -74,8 +79,10 @@ BUDGETS: dict[str, DemoBudget] = {
             "evaluation.frequency=1024",
         ),
         episodes=12,
-        grind_episodes=4,
+        grind_episodes=3,
         gif=True,
+        grind_gif=False,
+        reach_sets=("env_kwargs.max_episode_steps=25",),
     ),
 }
 """``full``: the README's demo; ``tiny``: the pipeline end to end in seconds (tests)."""
@@ -194,16 +201,17 @@ def run_demo(
         log(f"  done in {_minutes(res.timings[f'train {label}'])}")
 
     jobs = (
-        ("planar_reach", "planar", b.episodes, b.gif),
-        ("grind", "grind", b.grind_episodes, b.gif),
-        ("planar_reach_model_error", "planar", b.episodes, False),
+        ("planar_reach", "planar", b.episodes, b.gif, b.reach_sets),
+        ("grind", "grind", b.grind_episodes, b.grind_gif, ()),
+        ("planar_reach_model_error", "planar", b.episodes, False, b.reach_sets),
     )
     t = time.perf_counter()
-    for name, run_key, episodes, gif in jobs:
+    for name, run_key, episodes, gif, extra in jobs:
         sets = [
             f"methods.ppo.run={runs[run_key]}",
             f"episodes={episodes}",
             f"gif={str(gif).lower()}",
+            *extra,
         ]
         cmp_cfg = load_compare_config(configs / "compare" / f"{name}.yaml", sets)
         log(f"comparing on {cmp_cfg.env_id} ({name}) ...")

@@ -73,13 +73,14 @@ def _learn(
     callback = RunCallback(run, cfg, clock, best, on_checkpoint)
     remaining = cfg.n_timesteps - int(model.num_timesteps)
     try:
-        if remaining > 0:
-            model.learn(
-                total_timesteps=remaining,
-                callback=callback,
-                reset_num_timesteps=fresh,
-                progress_bar=progress_bar,
-            )
+        if remaining <= 0:  # a finished run: its last checkpoint came after the final evaluation
+            return model
+        model.learn(
+            total_timesteps=remaining,
+            callback=callback,
+            reset_num_timesteps=fresh,
+            progress_bar=progress_bar,
+        )
         if cfg.evaluation.frequency > 0 and callback.last_eval != model.num_timesteps:
             callback.evaluate()  # the final model is always evaluated
         callback.checkpoint()
