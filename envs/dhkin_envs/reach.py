@@ -139,7 +139,8 @@ class PlanarReachEnv(_ReachEnv):
     | `render_mode`          | `None`       | `None` or `"rgb_array"`                            |
 
     ## Version History
-    * v0: Initial version.
+    * v0: Initial version (before the first release, the observation gained the joints scaled
+      to their limits).
     """
 
     def __init__(
@@ -240,7 +241,8 @@ class PumaReachEnv(_ReachEnv):
     | `render_mode`          | `None`      | `None` or `"rgb_array"`                           |
 
     ## Version History
-    * v0: Initial version.
+    * v0: Initial version (before the first release, the observation gained the joints scaled
+      to their limits).
     """
 
     def __init__(
@@ -320,7 +322,8 @@ class PlanarReachGoalEnv(_GoalMixin):
     | others        |            | as in :class:`PlanarReachEnv`                |
 
     ## Version History
-    * v0: Initial version.
+    * v0: Initial version (before the first release, the observation gained the joints scaled
+      to their limits).
     """
 
     def __init__(
@@ -396,7 +399,8 @@ class PumaReachGoalEnv(_GoalMixin):
     | others        |            | as in :class:`PumaReachEnv`     |
 
     ## Version History
-    * v0: Initial version.
+    * v0: Initial version (before the first release, the observation gained the joints scaled
+      to their limits).
     """
 
     def __init__(
