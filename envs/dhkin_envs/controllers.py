@@ -18,8 +18,6 @@ never off by π): +π and −π, and the PUMA flange's ±266°, are told apart a
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
-from contextlib import contextmanager
 from typing import Any
 
 import gymnasium as gym
@@ -29,6 +27,7 @@ import torch
 import dhkin
 from dhkin import DHRobot
 from dhkin.errors import InputShapeError, InputValueError
+from dhkin.threads import torch_threads
 
 from .tasks._base import Task
 from .tasks.reach import ReachGoalTask, ReachTask
@@ -36,20 +35,6 @@ from .tasks.reach import ReachGoalTask, ReachTask
 __all__ = ["AnalyticIKController", "Controller", "NumericIKController"]
 
 _TWO_PI = 2.0 * math.pi
-
-
-@contextmanager
-def _threads(k: int | None) -> Iterator[None]:
-    """Torch's intra-op threads set to k inside (restored after); None keeps them."""
-    if k is None:
-        yield
-        return
-    before = torch.get_num_threads()
-    torch.set_num_threads(k)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(before)
 
 
 class Controller:
@@ -113,7 +98,7 @@ class Controller:
         starts = np.ones(B, bool) if episode_start is None else np.asarray(episode_start, bool)
         if state is not None:
             state = np.asarray(state, dtype=np.float64).reshape(B, -1)
-        with _threads(self.threads):
+        with torch_threads(self.threads):
             actions, new_state = self.act(obs, state, starts.reshape(B))
         actions = np.clip(actions, -1.0, 1.0).astype(np.float32)
         return (actions[0], new_state) if single else (actions, new_state)

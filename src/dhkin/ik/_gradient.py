@@ -28,6 +28,7 @@ import torch
 from .._checks import as_float_tensor, check_float_dtype, check_last_dims, check_rigid
 from .._deprecation import warn_renamed
 from ..errors import InputShapeError, InputValueError
+from ..threads import torch_threads
 from ._errors import judged, within_tolerance
 from ._gradient_adam import adam
 from ._gradient_lm import TABLE, LMProblem, SeedTable, lm
@@ -39,7 +40,7 @@ from ._losses import (
     seed_distance_loss,
 )
 from ._result import IKResult
-from ._solve import _Box, _threads
+from ._solve import _Box
 
 if TYPE_CHECKING:
     from ..dh import DHRobot
@@ -207,7 +208,7 @@ def gradient(
         check_float_dtype(fdtype, "dtype")
         q_in = None
     device = goal_t.device if goal_t is not None else torch.device("cpu")
-    with _threads(threads):
+    with torch_threads(threads):
         return _run(
             robot,
             goal_t,

@@ -23,9 +23,7 @@ seeds at once, so that the tail of hard targets costs few iterations.
 
 from __future__ import annotations
 
-import contextlib
 import math
-from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal
 
@@ -34,6 +32,7 @@ import torch
 from .._checks import as_float_tensor, check_last_dims, check_rigid
 from ..errors import InputShapeError, InputValueError
 from ..jacobian import jacobian_pose_batch_last
+from ..threads import torch_threads
 from ._errors import judged
 from ._result import IKResult
 
@@ -413,7 +412,7 @@ def solve(
         min_damping = 1e-6 if dtype == torch.float64 else 1e-4
     limit = restart_after if restart_after is not None else (8 if full else 12)
 
-    with torch.no_grad(), _threads(threads):
+    with torch.no_grad(), torch_threads(threads):
         goal = p_goal.expand(*batch, 3).reshape(M, 3).t().to(dtype)
         if R_goal is not None:
             Rg = R_goal.expand(*batch, 3, 3).reshape(M, 9).t().to(dtype)
@@ -436,20 +435,6 @@ def solve(
             robot, qo, T, goal[:3].t(), R_goal,
             pos_tol=pos_tol, rot_tol=rot_tol, iterations=iters, batch=batch,
         )  # fmt: skip
-
-
-@contextlib.contextmanager
-def _threads(k: int | None) -> Iterator[None]:
-    """Run with ``k`` torch intra-op threads, restoring the setting afterwards."""
-    prev = torch.get_num_threads()
-    if k is None or k == prev:
-        yield
-        return
-    torch.set_num_threads(k)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(prev)
 
 
 class _Runner:

@@ -9,13 +9,14 @@ and one GIF per method of episode 0. See docs/compare.md.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import yaml
+
+from dhkin.threads import torch_threads
 
 from ..run import atomic_write_text
 from .config import (
@@ -68,18 +69,6 @@ class CompareResult:
         raise KeyError(name)
 
 
-@contextmanager
-def _threads(k: int) -> Iterator[None]:
-    import torch
-
-    before = torch.get_num_threads()
-    torch.set_num_threads(k)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(before)
-
-
 def _env_constants(cfg: CompareConfig) -> tuple[float | None, float | None]:
     import gymnasium as gym
 
@@ -128,7 +117,7 @@ def compare(
     env_tol, rot_tol = _env_constants(cfg)
     results: list[Episodes] = []
     rows: list[dict[str, Any]] = []
-    with _threads(threads):
+    with torch_threads(threads):
         for m in methods:
             t = time.perf_counter()
             ep = run_method(m.predictor, cfg.env_id, cfg.env_kwargs, cfg.episodes, cfg.seed)
