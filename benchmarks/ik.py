@@ -19,6 +19,15 @@ the joint limits.
 The slow peers run on the first ``--peer-targets`` targets; all figures are per target, and
 ratios are the peer's time per target over dhkin's.
 
+A second table scores learned IK (``dhkin_train.learned_ik``) on the same 10,000 PUMA
+targets and on 10,000 Panda targets (FK of uniform joints, seed 0), with ``ik.solve`` and
+Robotics Toolbox ``ik_LM`` beside it on the Panda: success at 1 cm, 1 mm and 1e-4 m (with
+0.1, 0.01 and 1e-3 rad, and inside the limits), median position and rotation errors, and
+microseconds per target, for the network alone and refined by ``--refine`` iterations of
+``ik.solve``. The models are trained here for ``--train-steps`` steps (the training time is
+printed), or loaded from ``--puma-model`` / ``--panda-model`` folders (``dhkin train-ik``);
+``--train-steps 0`` without folders skips the table.
+
 Run: ``.venv/bin/python benchmarks/ik.py`` (``--quick`` for fewer repeats and peer targets).
 Needs the ``dev`` extra (roboticstoolbox-python) and pytorch-kinematics.
 """
@@ -168,6 +177,114 @@ def run_rtb_analytic(k: int) -> tuple[float, float] | None:
     return sec / k, ok / k
 
 
+TOLS = (1e-2, 1e-3, 1e-4)  # m; with 10x the value in rad, as dhkin_train.learned_ik scores
+
+
+def scores(robot: dhkin.DHRobot, q: torch.Tensor, T_goal: torch.Tensor) -> tuple[float, ...]:
+    """Success at :data:`TOLS`, median position error (m) and rotation error (rad) of q."""
+    T = robot.fk(q)
+    pos = (T[:, :3, 3] - T_goal[:, :3, 3]).norm(dim=-1)
+    rot = dhkin.geodesic_angle(T[:, :3, :3], T_goal[:, :3, :3])
+    inside = robot.within_limits(q)
+    rates = [float(((pos <= t) & (rot <= 10 * t) & inside).double().mean()) for t in TOLS]
+    return (*rates, float(pos.median()), float(rot.median()))
+
+
+def learned_rows(
+    robot: dhkin.DHRobot, T: torch.Tensor, args: argparse.Namespace, folder: str | None
+) -> list[tuple[str, int, tuple[float, ...], float, str]]:
+    """Rows of the learned-IK table for one robot: the network, refined, and the peers."""
+    from dhkin_train.learned_ik import load_learned_ik, train_ik
+
+    rows: list[tuple[str, int, tuple[float, ...], float, str]] = []
+    if folder:
+        model = load_learned_ik(folder)
+        trained = f"{float(model.info.get('train_seconds', float('nan'))):.0f} s (loaded)"
+    else:
+        model = train_ik(robot, steps=args.train_steps, seed=0, threads=args.threads)
+        trained = f"{model.info['train_seconds']:.0f} s"
+    for refine in (0, args.refine):
+        sec, res = timed(lambda r=refine: model.solve(T, refine=r), args.repeats)  # type: ignore[misc]
+        name = "learned IK (network, best of K)" if refine == 0 else f"learned IK + {refine} it."
+        q = res.q  # type: ignore[attr-defined]
+        rows.append((name, T.shape[0], scores(robot, q, T), sec / T.shape[0], trained))
+    return rows
+
+
+def learned_table(args: argparse.Namespace, T_puma: torch.Tensor) -> None:
+    """The learned-IK table: PUMA on the main targets, Panda on its own 10,000."""
+    if args.train_steps <= 0 and not (args.puma_model or args.panda_model):
+        return
+    hdr = (
+        f"{'robot':7s} {'solver':32s} {'targets':>7s} {'1cm':>7s} {'1mm':>7s} {'1e-4m':>7s} "
+        f"{'med mm':>8s} {'med deg':>8s} {'us/tgt':>8s}  training"
+    )
+    lines = [hdr, "-" * len(hdr)]
+
+    def add(robot_name: str, rows: list[tuple[str, int, tuple[float, ...], float, str]]) -> None:
+        for name, k, sc, sec, trained in rows:
+            lines.append(
+                f"{robot_name:7s} {name:32s} {k:7d} {sc[0]:7.2%} {sc[1]:7.2%} {sc[2]:7.2%} "
+                f"{sc[3] * 1e3:8.3f} {math.degrees(sc[4]):8.3f} {sec * 1e6:8.1f}  {trained}"
+            )
+
+    robot = puma()
+    if args.train_steps > 0 or args.puma_model:
+        gen = torch.Generator().manual_seed(1)
+        sec, res = timed(lambda: solve(robot, T_puma, generator=gen), args.repeats)
+        add(
+            "puma560",
+            [
+                (
+                    "dhkin.ik.solve",
+                    T_puma.shape[0],
+                    scores(robot, res.q, T_puma),
+                    sec / T_puma.shape[0],
+                    "-",
+                )
+            ],
+        )  # type: ignore[attr-defined]
+        add("puma560", learned_rows(robot, T_puma, args, args.puma_model))
+    if args.train_steps > 0 or args.panda_model:
+        panda = dhkin.load_robot("panda")
+        Tp = panda.fk(random_q(panda, args.targets, seed=0))
+        gen = torch.Generator().manual_seed(1)
+        sec, res = timed(lambda: solve(panda, Tp, generator=gen), args.repeats)
+        rows = [("dhkin.ik.solve", Tp.shape[0], scores(panda, res.q, Tp), sec / Tp.shape[0], "-")]  # type: ignore[attr-defined]
+        lm = run_rtb_lm_q(panda, Tp[: args.peer_targets].contiguous())
+        if lm is not None:
+            rows.append(
+                (
+                    "rtb ets().ik_LM (C++)",
+                    args.peer_targets,
+                    scores(panda, lm[1], Tp[: args.peer_targets]),
+                    lm[0],
+                    "-",
+                )
+            )
+        add("panda", rows + learned_rows(panda, Tp, args, args.panda_model))
+    print()
+    print(
+        "learned IK beside numeric IK; success within 1 cm / 1 mm / 1e-4 m (and 0.1 / 0.01 / "
+        "1e-3 rad, inside the limits); training on this machine, 1 torch thread"
+    )
+    print("\n".join(lines))
+
+
+def run_rtb_lm_q(robot: dhkin.DHRobot, T: torch.Tensor) -> tuple[float, torch.Tensor] | None:
+    """Robotics Toolbox ``ik_LM`` per target (as :func:`run_rtb_lm`), one pass: (s/target, q)."""
+    try:
+        ets = rtb_robot(robot).ets()  # type: ignore[attr-defined]
+    except ImportError:
+        return None
+    Tn = T.numpy()
+    qs = np.zeros((T.shape[0], robot.n))
+    t0 = time.perf_counter()
+    for i in range(T.shape[0]):
+        qs[i] = ets.ik_LM(Tn[i], ilimit=30, slimit=100, tol=1e-9, joint_limits=True)[0]
+    return (time.perf_counter() - t0) / T.shape[0], torch.from_numpy(qs)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--targets", type=int, default=10_000)
@@ -175,6 +292,11 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--threads", type=int, default=1, help="torch intra-op threads for all")
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--train-steps", type=int, default=0, help="learned IK: steps to train")
+    ap.add_argument("--puma-model", help="learned IK: a saved PUMA model folder (train-ik)")
+    ap.add_argument("--panda-model", help="learned IK: a saved Panda model folder (train-ik)")
+    ap.add_argument("--refine", type=int, default=10, help="learned IK: ik.solve iterations")
+    ap.add_argument("--learned-only", action="store_true", help="only the learned-IK table")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     if args.quick:
@@ -184,6 +306,9 @@ def main() -> None:
     q_true = random_q(robot, args.targets, seed=0)
     T = robot.fk(q_true)
     Tp = T[: args.peer_targets].contiguous()
+    if args.learned_only:
+        learned_table(args, T)
+        return
 
     print(
         f"PUMA 560 ({robot.name}), float64, {args.targets} targets ({args.peer_targets} for the "
@@ -222,6 +347,7 @@ def main() -> None:
         "median of 3 passes for rtb ik_LM, "
         "one pass for pytorch-kinematics and ikine_a)"
     )
+    learned_table(args, T)
 
 
 if __name__ == "__main__":

@@ -23,7 +23,7 @@ from dhkin.errors import DHKinError
 
 __all__ = ["main"]
 
-_COMMANDS = ("._cmd_demo", "._cmd_train")
+_COMMANDS = ("._cmd_demo", "._cmd_train", "._cmd_train_ik")
 """The modules that register subcommands, in the order ``dhkin --help`` lists them."""
 
 
