@@ -5,7 +5,10 @@ joints among the nearly best ones, optionally refined by :func:`dhkin.ik.solve`)
 joint-velocity command toward it of the shared reach-controller loop. Position goals of
 robots with a pose model keep the orientation of the previous step's target (at an
 episode's first step, the tool's current one), so the pose solved stays fixed, as the
-analytic controller keeps it for the PUMA.
+analytic controller keeps it for the PUMA. With refinement on, where that pose is out of
+reach (the refined solve fails), position-only numeric IK warm-started from the network's
+answer takes over, as the analytic controller falls back where no branch is valid; without
+refinement the network's answer is used as it is.
 """
 
 from __future__ import annotations
@@ -31,7 +34,8 @@ class LearnedIKController(_ReachController):
         env: A reach env whose robot has the model robot's joints (the controller uses the
             env's nominal robot for the goal poses and the model for IK).
         model: The trained :class:`~.solver.LearnedIK`.
-        refine: Iterations of :func:`dhkin.ik.solve` after the network (0: the network alone).
+        refine: Iterations of :func:`dhkin.ik.solve` after the network (0: the network alone,
+            no fallback).
         threads: torch threads during ``predict`` (see :class:`dhkin_envs.Controller`).
 
     Raises:
@@ -67,4 +71,11 @@ class LearnedIKController(_ReachController):
             keep = np.where(np.isnan(memory), q, memory)
             T = self.goal_pose(q, goal, keep)
             res = self.model.solve(T, q_near=near, refine=self.refine)
-        return res.q.numpy().astype(np.float64)
+        target = res.q.numpy().astype(np.float64)
+        if self.refine > 0 and self.model.target == "pose" and not self.task.orientation:
+            missed = np.flatnonzero(~res.success.numpy())
+            if missed.size:  # the kept orientation is out of reach there: position-only IK
+                target[missed] = self.numeric(
+                    q[missed], goal[missed], pose=False, start=target[missed]
+                )
+        return target
