@@ -211,12 +211,29 @@ def learned_rows(
     return rows
 
 
+def solve_rows(
+    robot: dhkin.DHRobot, T: torch.Tensor, args: argparse.Namespace
+) -> list[tuple[str, int, tuple[float, ...], float, str]]:
+    """``ik.solve`` with its defaults, and with as many iterations as the refinement."""
+    rows = []
+    for iters in (100, args.refine):
+        sec, res = timed(
+            lambda i=iters: solve(
+                robot, T, max_iters=i, generator=torch.Generator().manual_seed(1)
+            ),  # type: ignore[misc]
+            args.repeats,
+        )
+        name = "dhkin.ik.solve" if iters == 100 else f"dhkin.ik.solve, {iters} it. (no network)"
+        rows.append((name, T.shape[0], scores(robot, res.q, T), sec / T.shape[0], "-"))  # type: ignore[attr-defined]
+    return rows
+
+
 def learned_table(args: argparse.Namespace, T_puma: torch.Tensor) -> None:
     """The learned-IK table: PUMA on the main targets, Panda on its own 10,000."""
     if args.train_steps <= 0 and not (args.puma_model or args.panda_model):
         return
     hdr = (
-        f"{'robot':7s} {'solver':32s} {'targets':>7s} {'1cm':>7s} {'1mm':>7s} {'1e-4m':>7s} "
+        f"{'robot':7s} {'solver':38s} {'targets':>7s} {'1cm':>7s} {'1mm':>7s} {'1e-4m':>7s} "
         f"{'med mm':>8s} {'med deg':>8s} {'us/tgt':>8s}  training"
     )
     lines = [hdr, "-" * len(hdr)]
@@ -224,44 +241,22 @@ def learned_table(args: argparse.Namespace, T_puma: torch.Tensor) -> None:
     def add(robot_name: str, rows: list[tuple[str, int, tuple[float, ...], float, str]]) -> None:
         for name, k, sc, sec, trained in rows:
             lines.append(
-                f"{robot_name:7s} {name:32s} {k:7d} {sc[0]:7.2%} {sc[1]:7.2%} {sc[2]:7.2%} "
+                f"{robot_name:7s} {name:38s} {k:7d} {sc[0]:7.2%} {sc[1]:7.2%} {sc[2]:7.2%} "
                 f"{sc[3] * 1e3:8.3f} {math.degrees(sc[4]):8.3f} {sec * 1e6:8.1f}  {trained}"
             )
 
     robot = puma()
     if args.train_steps > 0 or args.puma_model:
-        gen = torch.Generator().manual_seed(1)
-        sec, res = timed(lambda: solve(robot, T_puma, generator=gen), args.repeats)
-        add(
-            "puma560",
-            [
-                (
-                    "dhkin.ik.solve",
-                    T_puma.shape[0],
-                    scores(robot, res.q, T_puma),
-                    sec / T_puma.shape[0],
-                    "-",
-                )
-            ],
-        )  # type: ignore[attr-defined]
+        add("puma560", solve_rows(robot, T_puma, args))
         add("puma560", learned_rows(robot, T_puma, args, args.puma_model))
     if args.train_steps > 0 or args.panda_model:
         panda = dhkin.load_robot("panda")
         Tp = panda.fk(random_q(panda, args.targets, seed=0))
-        gen = torch.Generator().manual_seed(1)
-        sec, res = timed(lambda: solve(panda, Tp, generator=gen), args.repeats)
-        rows = [("dhkin.ik.solve", Tp.shape[0], scores(panda, res.q, Tp), sec / Tp.shape[0], "-")]  # type: ignore[attr-defined]
+        rows = solve_rows(panda, Tp, args)
         lm = run_rtb_lm_q(panda, Tp[: args.peer_targets].contiguous())
         if lm is not None:
-            rows.append(
-                (
-                    "rtb ets().ik_LM (C++)",
-                    args.peer_targets,
-                    scores(panda, lm[1], Tp[: args.peer_targets]),
-                    lm[0],
-                    "-",
-                )
-            )
+            sc = scores(panda, lm[1], Tp[: args.peer_targets])
+            rows.append(("rtb ets().ik_LM (C++)", args.peer_targets, sc, lm[0], "-"))
         add("panda", rows + learned_rows(panda, Tp, args, args.panda_model))
     print()
     print(

@@ -16,11 +16,11 @@ def register(sub: Any) -> None:
     p = sub.add_parser("train-ik", help="train a learned-IK network through the robot's FK")
     p.add_argument("--robot", required=True, choices=ROBOTS, help="the robot")
     p.add_argument("--steps", type=int, default=2000, help="optimiser steps (default 2000)")
-    p.add_argument("--batch", type=int, default=512, help="targets per step (default 512)")
-    p.add_argument("--hypotheses", type=int, default=8, help="joint hypotheses K (default 8)")
+    p.add_argument("--batch", type=int, default=256, help="targets per step (default 256)")
+    p.add_argument("--hypotheses", type=int, default=16, help="joint hypotheses K (default 16)")
     p.add_argument("--hidden", type=int, default=256, help="hidden width (default 256)")
     p.add_argument("--layers", type=int, default=4, help="hidden layers (default 4)")
-    p.add_argument("--lr", type=float, default=1e-3, help="peak Adam learning rate")
+    p.add_argument("--lr", type=float, default=2e-3, help="peak Adam learning rate (default 2e-3)")
     p.add_argument("--out", help="model folder to write (default runs/ik-<robot>-seed<seed>)")
     p.add_argument(
         "--time-limit", type=float, help="wall-clock budget, s (stops early; the LR decays in it)"

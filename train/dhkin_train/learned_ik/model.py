@@ -40,7 +40,7 @@ class IKNetConfig:
 
     n: int
     target: Target = "pose"
-    hypotheses: int = 8
+    hypotheses: int = 16
     hidden: int = 256
     layers: int = 4
 

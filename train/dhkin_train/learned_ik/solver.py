@@ -102,8 +102,9 @@ class LearnedIK:
             rot_tol: Rotation tolerance of ``success``, rad (ignored for position targets).
 
         Returns:
-            :class:`dhkin.ik.IKResult`, float64: ``q`` (...) inside the limits, ``success``,
-            ``pos_err`` m, ``rot_err`` rad, ``iterations`` (the refinement's).
+            :class:`dhkin.ik.IKResult`, float64: ``q`` (..., n) inside the limits;
+            ``success``, ``pos_err`` m, ``rot_err`` rad and ``iterations`` (the
+            refinement's), each (...).
         """
         T = self._goal(T_goal, position)
         batch = T.shape[:-2]
@@ -136,6 +137,10 @@ class LearnedIK:
                 pos_tol=pos_tol,
                 rot_tol=rot_tol,
                 generator=torch.Generator().manual_seed(0),
+                # all warm starts in one block: with more targets than the default block
+                # (4096) queued behind it, 10 warm-started iterations reached 1e-4 m on
+                # 93.9% of 10,000 PUMA targets instead of 98.1% (and ran slower)
+                block=max(4096, q.shape[0]),
             )
             q, iterations = res.q, res.iterations
         Tq = self.robot.fk(q)
