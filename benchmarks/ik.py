@@ -218,9 +218,16 @@ def solve_rows(
     rows = []
     for iters in (100, args.refine):
         sec, res = timed(
-            lambda i=iters: solve(
-                robot, T, max_iters=i, generator=torch.Generator().manual_seed(1)
-            ),  # type: ignore[misc]
+            # the short budget in one block for all targets, as learned IK refines: with more
+            # targets than the default block (4096) queued behind it, 10 iterations succeed
+            # less often
+            lambda i=iters: solve(  # type: ignore[misc]
+                robot,
+                T,
+                max_iters=i,
+                block=4096 if i == 100 else max(4096, T.shape[0]),
+                generator=torch.Generator().manual_seed(1),
+            ),
             args.repeats,
         )
         name = "dhkin.ik.solve" if iters == 100 else f"dhkin.ik.solve, {iters} it. (no network)"
