@@ -124,6 +124,18 @@ def test_train_save_load_predict_export(tiny_3r: LearnedIK, tmp_path: Path) -> N
         load_learned_ik(tmp_path)
 
 
+def test_branch_choice_near_joints(tiny_3r: LearnedIK) -> None:
+    # no slack: the best hypothesis by FK error; unlimited slack: the one nearest q_near
+    T = held_out_targets(tiny_3r, 300)
+    hyp = tiny_3r.hypotheses(T)
+    q_near = hyp[:, 1] + 0.01
+    best = tiny_3r.solve(T)
+    assert torch.equal(tiny_3r.solve(T, q_near=q_near, branch_slack=0.0).q, best.q)
+    nearest = tiny_3r.solve(T, q_near=q_near, branch_slack=float("inf"))
+    torch.testing.assert_close(nearest.q, hyp[:, 1], rtol=0, atol=0)
+    assert float(nearest.pos_err.mean()) >= float(best.pos_err.mean())
+
+
 def test_refinement_reaches_tolerance(tiny_3r: LearnedIK) -> None:
     # 20 training steps leave the network far off; 30 ik.solve iterations from it do not
     T = held_out_targets(tiny_3r, 200)
