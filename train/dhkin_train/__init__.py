@@ -12,13 +12,19 @@ from typing import TYPE_CHECKING, Any
 
 __all__ = [
     "ConfigError",
+    "LearnedIK",
+    "LearnedIKController",
     "RunDir",
     "TrainConfig",
+    "export_learned_ik",
     "export_policy",
     "load_config",
+    "load_learned_ik",
     "load_policy",
     "resume",
+    "save_learned_ik",
     "train_file",
+    "train_ik",
 ]
 
 _LAZY = {
@@ -30,6 +36,12 @@ _LAZY = {
     "export_policy": "export",
     "train_file": "train",
     "resume": "train",
+    "LearnedIK": "learned_ik",
+    "LearnedIKController": "learned_ik",
+    "train_ik": "learned_ik",
+    "save_learned_ik": "learned_ik",
+    "load_learned_ik": "learned_ik",
+    "export_learned_ik": "learned_ik",
 }
 
 if TYPE_CHECKING:
@@ -37,6 +49,12 @@ if TYPE_CHECKING:
     from .config import TrainConfig as TrainConfig
     from .config import load_config as load_config
     from .export import export_policy as export_policy
+    from .learned_ik import LearnedIK as LearnedIK
+    from .learned_ik import LearnedIKController as LearnedIKController
+    from .learned_ik import export_learned_ik as export_learned_ik
+    from .learned_ik import load_learned_ik as load_learned_ik
+    from .learned_ik import save_learned_ik as save_learned_ik
+    from .learned_ik import train_ik as train_ik
     from .policy import load_policy as load_policy
     from .run import RunDir as RunDir
     from .train import resume as resume

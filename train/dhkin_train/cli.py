@@ -34,6 +34,7 @@ _COMMANDS = (
     "._cmd_plan",
     "._cmd_render",
     "._cmd_sweep",
+    "._cmd_train_ik",
 )
 """The modules that register subcommands, in the order ``dhkin --help`` lists them."""
 
