@@ -201,3 +201,26 @@ def test_shipped_compare_configs_load() -> None:
             continue  # a robot table, not a comparison
         cfg = load_compare_config(path)
         assert cfg.episodes >= 500 and cfg.methods
+
+
+def test_learned_ik_is_a_method(tmp_path: Path) -> None:
+    import dhkin
+    from dhkin_train.learned_ik import save_learned_ik, train_ik
+
+    model = train_ik(dhkin.load_robot("planar2r"), steps=5, batch=32, hypotheses=2, hidden=16)
+    save_learned_ik(model, tmp_path / "lik")
+    cfg = controllers_cfg(
+        episodes=10,
+        methods={
+            "net": {"learned_ik": str(tmp_path / "lik")},
+            "net+ik": {"learned_ik": str(tmp_path / "lik"), "refine": 5},
+        },
+    )
+    res = compare(cfg, tmp_path / "out", log=None)
+    net, refined = res.row("net"), res.row("net+ik")
+    assert net["kind"] == "learned-ik" and net["train_wall_time_s"] is not None
+    assert "5 ik.solve iterations" in refined["model"]
+    # five numeric iterations from the (untrained) network's guess beat the guess itself
+    assert refined["pos_err"]["median"] < net["pos_err"]["median"]
+    with pytest.raises(ConfigError, match=r"methods\.net\.learned_ik: .* holds no model"):
+        compare(controllers_cfg(methods={"net": {"learned_ik": str(tmp_path)}}), tmp_path / "x")

@@ -14,10 +14,12 @@ A config is one YAML file in ``configs/compare/``::
       analytic-ik: {controller: analytic}
       numeric-ik: {controller: numeric}
 
-Paths (run folders, robot YAML files) are relative to the current directory. A method is
-either a trained run (``run``, optionally ``which: best|last``) or a controller
+Paths (run folders, robot YAML files, models) are relative to the current directory. A method
+is a trained run (``run``, optionally ``which: best|last``), a controller
 (``controller: analytic|numeric|resolved-rate``, optionally ``calibrate: {poses: 50}``: the
-controller's table fitted to that many tool poses measured on the env's robot).
+controller's table fitted to that many tool poses measured on the env's robot), or a learned-IK
+model (``learned_ik: MODEL_DIR`` from ``dhkin train-ik``, optionally ``refine: N`` iterations of
+``dhkin.ik.solve`` after the network).
 """
 
 from __future__ import annotations
@@ -46,7 +48,7 @@ COMPARE_SEED = 3_000_000_000
 ``measure`` use other ranges: seed + i, 10⁹ + j and 2·10⁹ + j)."""
 
 _TOP = ("env_id", "env_kwargs", "episodes", "seed", "thresholds", "model_robot", "gif", "methods")
-_METHOD = ("run", "which", "controller", "calibrate")
+_METHOD = ("run", "which", "controller", "calibrate", "learned_ik", "refine")
 _CALIBRATE = ("poses", "seed")
 
 
@@ -62,6 +64,8 @@ class MethodSpec:
         calibrate_poses: Tool poses measured on the env's robot to fit the controller's table
             to (0: the nominal table as it is).
         calibrate_seed: Seed of the calibration's joint draws.
+        learned_ik: A learned-IK model folder (``dhkin train-ik``), or None.
+        refine: Iterations of ``dhkin.ik.solve`` after the learned-IK network.
     """
 
     name: str
@@ -70,6 +74,8 @@ class MethodSpec:
     controller: str | None = None
     calibrate_poses: int = 0
     calibrate_seed: int = 0
+    learned_ik: Path | None = None
+    refine: int = 0
 
 
 @dataclass(frozen=True)
@@ -103,11 +109,13 @@ class CompareConfig:
         """The config as plain YAML-able data."""
         methods: dict[str, Any] = {}
         for m in self.methods:
-            spec: dict[str, Any] = (
-                {"run": str(m.run), "which": m.which}
-                if m.run is not None
-                else {"controller": m.controller}
-            )
+            spec: dict[str, Any]
+            if m.run is not None:
+                spec = {"run": str(m.run), "which": m.which}
+            elif m.learned_ik is not None:
+                spec = {"learned_ik": str(m.learned_ik), "refine": m.refine}
+            else:
+                spec = {"controller": m.controller}
             if m.calibrate_poses:
                 spec["calibrate"] = {"poses": m.calibrate_poses, "seed": m.calibrate_seed}
             methods[m.name] = spec
@@ -136,8 +144,10 @@ def _method(name: Any, raw: Any, src: str) -> MethodSpec:
     for k in raw:
         if k not in _METHOD:
             raise ConfigError(f"{where}.{k}: unknown key (expected one of {', '.join(_METHOD)})")
-    if ("run" in raw) == ("controller" in raw):
-        raise ConfigError(f"{where}: expected exactly one of run or controller")
+    if sum(k in raw for k in ("run", "controller", "learned_ik")) != 1:
+        raise ConfigError(f"{where}: expected exactly one of run, controller or learned_ik")
+    if "refine" in raw and "learned_ik" not in raw:
+        raise ConfigError(f"{where}.refine: only learned_ik methods are refined")
     which = raw.get("which", "best")
     if which not in ("best", "last"):
         raise ConfigError(f"{where}.which: expected 'best' or 'last', got {which!r}")
@@ -158,6 +168,13 @@ def _method(name: Any, raw: Any, src: str) -> MethodSpec:
             raise ConfigError(f"{where}.calibrate.poses: expected an integer >= 1, got {poses!r}")
         if not _int(cal_seed, 0):
             raise ConfigError(f"{where}.calibrate.seed: expected an integer >= 0, got {cal_seed!r}")
+    if "learned_ik" in raw:
+        folder, refine = raw["learned_ik"], raw.get("refine", 0)
+        if not isinstance(folder, str) or not folder:
+            raise ConfigError(f"{where}.learned_ik: expected a model folder, got {folder!r}")
+        if not _int(refine, 0):
+            raise ConfigError(f"{where}.refine: expected an integer >= 0, got {refine!r}")
+        return MethodSpec(name, learned_ik=Path(folder), refine=refine)
     if "run" in raw:
         run = raw["run"]
         if not isinstance(run, str) or not run:

@@ -106,6 +106,8 @@ def build_method(spec: MethodSpec, cfg: CompareConfig) -> Method:
             train_wall_time_s=None if ck is None else float(ck.state["wall_time_s"]),
             metrics_csv=run.metrics_file if run.metrics_file.is_file() else None,
         )
+    if spec.learned_ik is not None:
+        return _learned(spec, cfg, where)
     assert spec.controller is not None
     model: DHRobot | str | None = cfg.model_robot
     note = cfg.model_robot or "the env's nominal table"
@@ -132,3 +134,33 @@ def build_method(spec: MethodSpec, cfg: CompareConfig) -> Method:
     finally:
         env.close()
     return Method(spec, controller, "controller", model_note=note)
+
+
+def _learned(spec: MethodSpec, cfg: CompareConfig, where: str) -> Method:
+    """A learned-IK model as a reach controller (on the controllers' model table)."""
+    from ..learned_ik import LearnedIKController, load_learned_ik
+
+    assert spec.learned_ik is not None
+    if not (spec.learned_ik / "model.json").is_file():
+        raise ConfigError(f"{where}.learned_ik: {spec.learned_ik} holds no model (model.json)")
+    model = load_learned_ik(spec.learned_ik)
+    env = _model_env(cfg, cfg.model_robot)
+    try:
+        controller = LearnedIKController(env, model, refine=spec.refine)
+    except Exception as err:
+        msg = f"{spec.learned_ik} cannot act in {cfg.env_id} ({err})"
+        raise ConfigError(f"{where}.learned_ik: {msg}") from None
+    finally:
+        env.close()
+    info = getattr(model, "info", None) or {}
+    seconds = info.get("train_seconds") if isinstance(info, dict) else None
+    note = f"learned IK {spec.learned_ik}" + (
+        f" + {spec.refine} ik.solve iterations" if spec.refine else ""
+    )
+    return Method(
+        spec,
+        controller,
+        "learned-ik",
+        train_wall_time_s=None if seconds is None else float(seconds),
+        model_note=note,
+    )
