@@ -1,12 +1,12 @@
 # PPO on dhkin/PlanarReach-v0 (dense reward): 256 copies of the torch vector env
 # (vectorization: torch, through dhkin_envs.sb3.SB3VecEnv), VecNormalize, the learning rate
-# decaying to 0. Measured result (short of the 95% target): configs/train/RESULTS.md.
+# decaying to 0. The demo trains it (make demo). Measured result: configs/train/RESULTS.md.
 algo: ppo
 env_id: dhkin/PlanarReach-v0
 n_envs: 256
 vectorization: torch
 normalize: true
-n_timesteps: 2000000
+n_timesteps: 3000000
 seed: 0
 threads: 1
 checkpoint_freq: 250000
@@ -15,7 +15,7 @@ policy: MlpPolicy
 n_steps: 64
 batch_size: 1024
 n_epochs: 10
-gamma: 0.98
+gamma: 0.99
 gae_lambda: 0.95
 learning_rate: {schedule: linear, initial: 1.0e-3, final: 0.0}
-policy_kwargs: {net_arch: [64, 64], log_std_init: -0.5}
+policy_kwargs: {net_arch: [128, 128], log_std_init: -0.5}
