@@ -25,8 +25,8 @@ __all__ = [
     "algorithm_class",
 ]
 
-ALGORITHMS: tuple[str, ...] = ("ppo", "sac", "td3", "tqc")
-"""Algorithms a config's ``algo`` may name."""
+ALGORITHMS: tuple[str, ...] = ("ppo", "sac", "td3", "tqc", "apg")
+"""Algorithms a config's ``algo`` may name (``apg``: :mod:`dhkin_train.apg`, not SB3)."""
 
 OFF_POLICY: frozenset[str] = frozenset({"sac", "td3", "tqc"})
 """The algorithms with a replay buffer (they may use ``HerReplayBuffer``)."""

@@ -44,6 +44,7 @@ _LOSSES: dict[str, tuple[str, ...]] = {
     "sac": ("train/actor_loss", "train/critic_loss", "train/ent_coef", "train/ent_coef_loss"),
     "tqc": ("train/actor_loss", "train/critic_loss", "train/ent_coef", "train/ent_coef_loss"),
     "td3": ("train/actor_loss", "train/critic_loss"),
+    "apg": ("train/actor_loss", "train/critic_loss", "train/grad_norm", "train/skipped_updates"),
 }
 
 

@@ -5,7 +5,8 @@ algorithm (``n_steps``, ``learning_rate``, ``policy_kwargs`` ...) plus the reser
 
 Reserved keys (everything else is an SB3 keyword argument of the algorithm):
 
-- ``algo``: ``ppo``, ``sac``, ``td3`` or ``tqc`` (required).
+- ``algo``: ``ppo``, ``sac``, ``td3``, ``tqc`` or ``apg`` (required; ``apg`` takes its own
+  keys, :mod:`dhkin_train._apg_config`, and ``vectorization: torch`` only).
 - ``env_id``: a registered id, ``dhkin/...`` (required); ``env_kwargs``: its keyword arguments.
 - ``n_envs``: env copies (default 8; with ``vectorization: torch`` 256, or 16 off-policy).
 - ``vectorization``: ``dummy`` (default), ``subproc`` or ``torch``.
@@ -119,7 +120,7 @@ class TrainConfig:
     """A validated training config.
 
     Attributes:
-        algo: ``ppo``, ``sac``, ``td3`` or ``tqc``.
+        algo: ``ppo``, ``sac``, ``td3``, ``tqc`` or ``apg``.
         env_id: Registered env id.
         env_kwargs: Env keyword arguments.
         n_envs: Env copies.
@@ -531,7 +532,14 @@ def parse_config(data: Mapping[str, Any], source: str = "<config>") -> TrainConf
     algo = _need(data, "algo", _choice(ALGORITHMS), src)
     env_id = _need(data, "env_id", _str, src)
     n_timesteps = _need(data, "n_timesteps", _int(1), src)
-    vectorization = _get(data, "vectorization", _choice(VECTORIZATIONS), src, "dummy")
+    apg = algo == "apg"  # first-order: the differentiable torch vector env, its own keys
+    vectorization = _get(
+        data,
+        "vectorization",
+        _choice(("torch",) if apg else VECTORIZATIONS),
+        src,
+        "torch" if apg else "dummy",
+    )
     # off-policy: SAC's update-to-data ratio falls with thousands of copies
     default_envs = (16 if algo in OFF_POLICY else 256) if vectorization == "torch" else 8
     n_envs = _get(data, "n_envs", _int(1), src, default_envs)
@@ -579,10 +587,13 @@ def parse_config(data: Mapping[str, Any], source: str = "<config>") -> TrainConf
         src,
     )
 
-    params = _algo_params(algo)
+    params = set() if apg else _algo_params(algo)
     hyper: dict[str, Any] = {}
     for key, value in data.items():
         if key in RESERVED_KEYS:
+            continue
+        if apg:
+            hyper[key] = _apg_value(key, value, src)
             continue
         if key not in HYPERPARAMS:
             raise ConfigError(
@@ -617,6 +628,19 @@ def parse_config(data: Mapping[str, Any], source: str = "<config>") -> TrainConf
     )
     _check_env(cfg)
     return cfg
+
+
+def _apg_value(key: str, value: Any, src: str) -> Any:
+    from ._apg_config import APG_KEYS
+
+    if key not in APG_KEYS:
+        raise ConfigError(
+            f"{src}: {key}: unknown key (not a reserved key nor an apg key: {', '.join(APG_KEYS)})"
+        )
+    msg = APG_KEYS[key](value)
+    if msg is not None:
+        raise ConfigError(f"{src}: {key}: {msg}, got {value!r}")
+    return copy.deepcopy(value)
 
 
 def _check_env(cfg: TrainConfig) -> None:
@@ -660,6 +684,10 @@ def _check_env(cfg: TrainConfig) -> None:
                     f"episodes end: expected >= n_envs x max_episode_steps = {first_episode}, "
                     f"got {starts}"
                 )
+        if cfg.algo == "apg" and not isinstance(env.observation_space, gym.spaces.Box):
+            raise ConfigError(
+                f"{src}: env_id: apg needs flat Box observations; {cfg.env_id} has dict ones"
+            )
         policy = cfg.hyperparams.get("policy")
         if isinstance(env.observation_space, gym.spaces.Dict) and policy == "MlpPolicy":
             raise ConfigError(

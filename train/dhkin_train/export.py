@@ -120,7 +120,10 @@ def export_policy(run_dir: str | Path, out: str | Path, which: str = "best") -> 
     import importlib.util
 
     policy = load_policy(run_dir, which)  # type: ignore[arg-type]
-    module = DeterministicPolicy(policy).eval().requires_grad_(False)
+    if isinstance(policy, RunPolicy):
+        module: nn.Module = DeterministicPolicy(policy).eval().requires_grad_(False)
+    else:  # APG: the actor holds its normalisation and is deterministic
+        module = policy.actor
     example = _example(policy.observation_space)
     batch = torch.export.Dim.DYNAMIC
     if isinstance(example, dict):

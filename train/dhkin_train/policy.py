@@ -11,6 +11,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ._apg_model import APGPolicy
 from ._lookup import OFF_POLICY, algorithm_class
 from .config import ConfigError
 from .run import RunDir
@@ -70,7 +71,7 @@ class RunPolicy:
         return self.model.predict(obs, state, episode_start, deterministic)
 
 
-def load_policy(run_dir: str | Path, which: Which = "best") -> RunPolicy:
+def load_policy(run_dir: str | Path, which: Which = "best") -> RunPolicy | APGPolicy:
     """Load the trained policy of a run folder.
 
     Args:
@@ -79,7 +80,8 @@ def load_policy(run_dir: str | Path, which: Which = "best") -> RunPolicy:
             no evaluation) or ``"last"`` (the last complete checkpoint).
 
     Returns:
-        A :class:`RunPolicy` with SB3's ``predict``.
+        A :class:`RunPolicy` with SB3's ``predict`` (an ``algo: apg`` run gives a
+        :class:`~dhkin_train._apg_model.APGPolicy`, with the same ``predict``).
 
     Raises:
         ConfigError: When the folder holds no model.
@@ -98,6 +100,10 @@ def load_policy(run_dir: str | Path, which: Which = "best") -> RunPolicy:
         raise ConfigError(f"{run.path}: which: expected 'best' or 'last', got {which!r}")
     if folder is None:
         raise ConfigError(f"{run.path}: checkpoints: the run holds no model yet")
+    if algo == "apg":
+        from .apg import load_apg_policy
+
+        return load_apg_policy(folder)
     custom: dict[str, Any] = {}
     if algo in OFF_POLICY:  # for inference: no HER env, no replay memory
         from stable_baselines3.common.buffers import DictReplayBuffer, ReplayBuffer

@@ -1,4 +1,5 @@
-"""Train an SB3 agent from a config into a run folder, and resume one.
+"""Train an SB3 agent (or ``algo: apg``, :mod:`dhkin_train.apg`) from a config into a run
+folder, and resume one.
 
 The flow, in order: validate the config (before anything is written), make the run folder, seed
 and set the thread count, build the envs (``VecNormalize`` on top), build the algorithm, attach
@@ -95,6 +96,10 @@ def train(cfg: TrainConfig, run_dir: str | Path, progress_bar: bool = True) -> R
     Returns:
         The run folder.
     """
+    if cfg.algo == "apg":  # first-order policy optimisation, not SB3
+        from .apg import train_apg
+
+        return train_apg(cfg, run_dir, progress_bar)
     run = RunDir.create(run_dir, cfg.to_dict(), _env_spec(cfg))
     torch.set_num_threads(cfg.threads)
     venv = wrap_normalize(make_train_env(cfg, cfg.seed), cfg)
@@ -148,6 +153,10 @@ def resume(run_dir: str | Path, progress_bar: bool = True) -> RunDir:
 
     run = RunDir(run_dir)
     cfg = parse_config(run.read_config(), str(run.config_file))
+    if cfg.algo == "apg":
+        from .apg import resume_apg
+
+        return resume_apg(run, cfg, progress_bar)
     run.remove_partial()
     ck = run.latest_checkpoint()
     if ck is None:
