@@ -30,6 +30,8 @@ by one.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -45,7 +47,15 @@ from ._metrics import Clock, MetricsCSV
 from .config import ConfigError, TrainConfig
 from .run import RunDir
 
-__all__ = ["APGTrainer", "evaluate_vector", "load_apg_policy", "resume_apg", "train_apg"]
+__all__ = [
+    "APGTrainer",
+    "Window",
+    "evaluate_vector",
+    "load_apg_policy",
+    "resume_apg",
+    "train_apg",
+    "window_loss",
+]
 
 _LOG_EVERY = 10
 """Windows between ``metrics.csv`` rows (their losses are averaged)."""
@@ -107,6 +117,81 @@ def evaluate_vector(
     }
 
 
+@dataclass
+class Window:
+    """What a window recorded (detached), for the critic's targets.
+
+    Attributes:
+        obs: H + 1 raw observations (N, obs): the window's start, then after each step (the
+            next episode's first where an episode ended).
+        rewards: H rewards (N,).
+        ends: H pairs ``(ended, bootstrap)`` (N,) bool: the episode ended at that step, and it
+            ended by the time limit (its final observation's value counts).
+        finals: H final observations (N, obs) where some episode ended at that step, else None.
+    """
+
+    obs: list[torch.Tensor] = field(default_factory=list)
+    rewards: list[torch.Tensor] = field(default_factory=list)
+    ends: list[tuple[torch.Tensor, torch.Tensor]] = field(default_factory=list)
+    finals: list[torch.Tensor | None] = field(default_factory=list)
+
+
+def window_loss(
+    actor: Callable[[torch.Tensor], torch.Tensor],
+    envs: Any,
+    obs: torch.Tensor,
+    window: int,
+    gamma: float,
+    value: Callable[[torch.Tensor], torch.Tensor] | None = None,
+    on_step: Callable[[torch.Tensor, torch.Tensor, dict[str, Any]], None] | None = None,
+) -> tuple[torch.Tensor, Window]:
+    """The APG loss of one window, with the graph through the env's differentiable steps.
+
+    ``L = -1/(N H) sum_i [sum_k gamma^k r_ik + gamma^H V(s_iH)]``; an episode that ends inside
+    the window adds ``gamma^(k+1) V(final obs)`` for a time-limit end (nothing for a
+    termination) and its next episode starts a new discount chain.
+
+    Args:
+        actor: Raw observations (N, obs) to actions (N, n).
+        envs: A differentiable vector env in ``SAME_STEP`` autoreset mode, already reset.
+        obs: Its current observations (N, obs).
+        window: H, steps.
+        gamma: Discount.
+        value: The critic on raw observations (N, obs) -> (N,), or None (rewards only).
+        on_step: Called after each step with ``(reward, ended, info)``.
+
+    Returns:
+        ``(loss, record)``: the scalar loss and the window's detached record.
+    """
+    N = obs.shape[0]
+    ret = obs.new_zeros(N)
+    disc = obs.new_ones(N)
+    rec = Window(obs=[obs.detach()])
+    ended = torch.zeros(N, dtype=torch.bool, device=obs.device)
+    for _ in range(window):
+        obs, reward, term, trunc, info = envs.step(actor(obs))
+        ret = ret + disc * reward
+        ended = term | trunc
+        final: torch.Tensor | None = None
+        if bool(ended.any()):
+            final = info["final_obs"]
+            if value is not None:
+                boot = torch.where(trunc & ~term, value(final), 0.0)
+                ret = ret + torch.where(ended, disc * gamma * boot, 0.0)
+            disc = torch.where(ended, torch.ones_like(disc), disc * gamma)
+        else:
+            disc = disc * gamma
+        if on_step is not None:
+            on_step(reward, ended, info)
+        rec.obs.append(obs.detach())
+        rec.rewards.append(reward.detach())
+        rec.ends.append((ended.detach(), (trunc & ~term).detach()))
+        rec.finals.append(None if final is None else final.detach())
+    if value is not None:
+        ret = ret + torch.where(ended, 0.0, disc * value(obs))
+    return -ret.mean() / window, rec
+
+
 class APGTrainer:
     """The APG loop over a run folder (see the module docstring).
 
@@ -156,36 +241,18 @@ class APGTrainer:
     def window(self) -> dict[str, float]:
         """Roll ``window`` steps, step the actor (and the critic); returns the window's losses."""
         m, p, envs = self.model, self.p, self.envs
-        H, gamma, N = p.window, p.gamma, self.cfg.n_envs
+        H, N = p.window, self.cfg.n_envs
         use_critic = m.critic is not None
-        obs = self.obs
-        ret = obs.new_zeros(N)
-        disc = obs.new_ones(N)
-        rec_obs, rec_rew, rec_end, rec_final = [obs], [], [], []
-        for _ in range(H):
-            action = m.actor(obs)
-            obs, reward, term, trunc, info = envs.step(action)
-            ret = ret + disc * reward
-            ended = term | trunc
-            final: torch.Tensor | None = None
-            if bool(ended.any()):
-                final = info["final_obs"]
-                if use_critic:
-                    boot = torch.where(trunc & ~term, self._value(final), 0.0)
-                    ret = ret + torch.where(ended, disc * gamma * boot, 0.0)
-                disc = torch.where(ended, torch.ones_like(disc), disc * gamma)
-                self._episode_ends(reward, ended, info)
-            else:
-                disc = disc * gamma
-            self.ep_return += reward.detach().double().cpu()
-            rec_obs.append(obs.detach())
-            rec_rew.append(reward.detach())
-            rec_end.append((ended.detach(), (trunc & ~term).detach()))
-            rec_final.append(None if final is None else final.detach())
-        if use_critic:
-            last_ended = rec_end[-1][0]
-            ret = ret + torch.where(last_ended, 0.0, disc * self._value(obs))
-        loss = -ret.mean() / H
+        loss, rec = window_loss(
+            m.actor,
+            envs,
+            self.obs,
+            H,
+            p.gamma,
+            self._value if use_critic else None,
+            on_step=self._on_step,
+        )
+        obs = rec.obs[-1]
         m.actor_opt.zero_grad(set_to_none=True)
         loss.backward()
         params = list(m.actor.net.parameters())
@@ -193,7 +260,9 @@ class APGTrainer:
             grad_norm = torch.nn.utils.clip_grad_norm_(params, p.max_grad_norm)
         else:
             grad_norm = torch.linalg.vector_norm(
-                torch.stack([torch.linalg.vector_norm(q.grad) for q in params if q.grad is not None])
+                torch.stack(
+                    [torch.linalg.vector_norm(q.grad) for q in params if q.grad is not None]
+                )
             )
         lr = self.lr(1.0 - m.num_timesteps / self.cfg.n_timesteps)
         for group in m.actor_opt.param_groups:
@@ -212,20 +281,15 @@ class APGTrainer:
             "train/skipped_updates": float(skipped),
         }
         if use_critic:
-            out["train/critic_loss"] = self._critic_update(rec_obs, rec_rew, rec_end, rec_final)
-        m.normalizer.update(torch.cat(rec_obs[1:]))
+            out["train/critic_loss"] = self._critic_update(rec)
+        m.normalizer.update(torch.cat(rec.obs[1:]))
         return out
 
-    def _critic_update(
-        self,
-        rec_obs: list[torch.Tensor],
-        rec_rew: list[torch.Tensor],
-        rec_end: list[tuple[torch.Tensor, torch.Tensor]],
-        rec_final: list[torch.Tensor | None],
-    ) -> float:
+    def _critic_update(self, rec: Window) -> float:
         """Fit the critic to TD(lambda) targets of the window, then Polyak the target critic."""
         m, p = self.model, self.p
         assert m.critic is not None and m.critic_target is not None and m.critic_opt is not None
+        rec_obs, rec_rew, rec_end, rec_final = rec.obs, rec.rewards, rec.ends, rec.finals
         gamma, lam, H = p.gamma, p.td_lambda, len(rec_rew)
         with torch.no_grad():
             G = self._value(rec_obs[H], target=True)
@@ -256,7 +320,14 @@ class APGTrainer:
                 t.lerp_(s, p.critic_tau)
         return float(np.mean(losses))
 
-    def _episode_ends(self, reward: torch.Tensor, ended: torch.Tensor, info: dict[str, Any]) -> None:
+    def _on_step(self, reward: torch.Tensor, ended: torch.Tensor, info: dict[str, Any]) -> None:
+        if bool(ended.any()):
+            self._episode_ends(reward, ended, info)
+        self.ep_return += reward.detach().double().cpu()
+
+    def _episode_ends(
+        self, reward: torch.Tensor, ended: torch.Tensor, info: dict[str, Any]
+    ) -> None:
         rows = torch.nonzero(ended.cpu()).flatten()
         done_ret = self.ep_return + reward.detach().double().cpu()
         succ = info["final_info"]["is_success"].cpu()
@@ -318,7 +389,7 @@ class APGTrainer:
         logger = Logger(folder=str(self.run.tb_dir), output_formats=[tb, metrics])
         bar = None
         if progress_bar:
-            from tqdm.auto import tqdm
+            from tqdm.auto import tqdm  # type: ignore[import-untyped]
 
             bar = tqdm(total=self.cfg.n_timesteps, initial=self.model.num_timesteps, unit="step")
         m, cfg = self.model, self.cfg
@@ -419,4 +490,3 @@ def resume_apg(run: RunDir, cfg: TrainConfig, progress_bar: bool = True) -> RunD
 def load_apg_policy(folder: Path) -> APGPolicy:
     """The policy of an APG model folder (``model.zip`` of a checkpoint or ``best``)."""
     return APGPolicy(APGModel.load(folder / "model.zip"), folder)
-

@@ -607,6 +607,10 @@ def parse_config(data: Mapping[str, Any], source: str = "<config>") -> TrainConf
             raise ConfigError(f"{src}: {key}: {msg}, got {value!r}")
         hyper[key] = copy.deepcopy(value)
 
+    if apg:  # every default written out, as for the reserved keys
+        from ._apg_config import APGParams
+
+        hyper = dataclasses.asdict(APGParams.of(hyper))
     if "replay_buffer_kwargs" in hyper and hyper.get("replay_buffer_class") != "HerReplayBuffer":
         raise ConfigError(
             f"{src}: replay_buffer_kwargs: only with replay_buffer_class: HerReplayBuffer"

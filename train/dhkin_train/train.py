@@ -1,5 +1,6 @@
-"""Train an SB3 agent (or ``algo: apg``, :mod:`dhkin_train.apg`) from a config into a run
-folder, and resume one.
+"""Train an SB3 agent from a config into a run folder, and resume one.
+
+``algo: apg`` (first-order policy optimisation, not SB3) is handed to :mod:`dhkin_train.apg`.
 
 The flow, in order: validate the config (before anything is written), make the run folder, seed
 and set the thread count, build the envs (``VecNormalize`` on top), build the algorithm, attach
