@@ -214,3 +214,18 @@ def test_apg_learns_planar_reach(tmp_path: Path) -> None:
     assert before.success_rate < 0.2
     assert after.success_rate >= 0.5
     assert after.mean_return > 0.5 * before.mean_return  # returns are negative distances
+
+
+@pytest.mark.slow
+def test_same_seed_same_metrics(tmp_path: Path) -> None:
+    """CPU, one thread, the same config and seed: the same metrics.csv, wall time aside."""
+    cfg = load_config(_write(tmp_path, {**TINY, "critic": True, "evaluation": {"frequency": 0}}))
+    tables = []
+    for name in ("a", "b"):
+        run = train(cfg, tmp_path / name, progress_bar=False)
+        rows = list(csv.DictReader(run.metrics_file.read_text().splitlines()))
+        tables.append([{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows])
+    assert tables[0] == tables[1] and len(tables[0]) >= 2
+    other = train(dataclasses.replace(cfg, seed=1), tmp_path / "c", progress_bar=False)
+    rows = list(csv.DictReader(other.metrics_file.read_text().splitlines()))
+    assert [r["train/actor_loss"] for r in rows] != [r["train/actor_loss"] for r in tables[0]]

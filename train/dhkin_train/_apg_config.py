@@ -14,6 +14,7 @@ An APG config is a :mod:`dhkin_train.config` file: the same reserved keys (``env
 | ``policy_kwargs`` | ``{net_arch: [64, 64], activation_fn: elu, layer_norm: true}`` | the actor |
 | ``critic`` | false | a learned value for the tail of the horizon (SHAC) |
 | ``critic_kwargs`` | as ``policy_kwargs`` | the critic's network |
+| ``critic_start`` | 0 | env steps before the critic closes the windows (it trains from the start) |
 | ``critic_learning_rate`` | 1.0e-3 | the critic's Adam step |
 | ``critic_iterations`` | 4 | critic passes over each window's data (4 minibatches each) |
 | ``critic_tau`` | 0.2 | Polyak rate of the target critic (1: no target network) |
@@ -118,6 +119,7 @@ APG_KEYS: dict[str, Check] = {
     "policy_kwargs": _network,
     "critic": _bool,
     "critic_kwargs": _network,
+    "critic_start": _int(0),
     "critic_learning_rate": _positive,
     "critic_iterations": _int(1),
     "critic_tau": _unit(True),
@@ -151,6 +153,7 @@ class APGParams:
         policy_kwargs: The actor's ``net_arch``, ``activation_fn``, ``layer_norm``.
         critic: Whether to learn a critic for the tail of the horizon.
         critic_kwargs: The critic's network.
+        critic_start: Env steps before the critic's value closes the windows.
         critic_learning_rate: The critic's learning rate.
         critic_iterations: Critic passes per window.
         critic_tau: Polyak rate of the target critic.
@@ -166,6 +169,7 @@ class APGParams:
     policy_kwargs: dict[str, Any] = field(default_factory=lambda: _net(None))
     critic: bool = False
     critic_kwargs: dict[str, Any] = field(default_factory=lambda: _net(None))
+    critic_start: int = 0
     critic_learning_rate: float = 1.0e-3
     critic_iterations: int = 4
     critic_tau: float = 0.2

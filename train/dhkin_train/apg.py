@@ -15,7 +15,9 @@ and the next window carries on from it: episodes run whole, only the gradient is
 
 With ``critic: true`` the term V(s_H) is a learned value (SHAC, Xu et al. 2022): an MLP on
 the normalised observation, trained after every actor step on TD(lambda) targets of the window
-(a Polyak-averaged target critic bootstraps them); without it the window's rewards are all. A
+(a Polyak-averaged target critic bootstraps them), and it closes the windows once
+``critic_start`` env steps have passed (a young critic's gradient misleads the actor); without
+it the window's rewards are all. A
 copy whose episode ends inside a window is reset by the env (same-step autoreset); a time-limit
 end bootstraps with the value of its final observation, and its next episode starts a new
 discount chain.
@@ -249,7 +251,7 @@ class APGTrainer:
             self.obs,
             H,
             p.gamma,
-            self._value if use_critic else None,
+            self._value if use_critic and m.num_timesteps >= p.critic_start else None,
             on_step=self._on_step,
         )
         obs = rec.obs[-1]
