@@ -1,5 +1,7 @@
 """Train an SB3 agent from a config into a run folder, and resume one.
 
+``algo: apg`` (first-order policy optimisation, not SB3) is handed to :mod:`dhkin_train.apg`.
+
 The flow, in order: validate the config (before anything is written), make the run folder, seed
 and set the thread count, build the envs (``VecNormalize`` on top), build the algorithm, attach
 the logger (TensorBoard and ``metrics.csv``) and the run callback (checkpoints, evaluation, best
@@ -106,6 +108,10 @@ def train(
     Returns:
         The run folder.
     """
+    if cfg.algo == "apg":  # first-order policy optimisation, not SB3
+        from .apg import train_apg
+
+        return train_apg(cfg, run_dir, progress_bar)
     run = RunDir.create(run_dir, cfg.to_dict(), _env_spec(cfg))
     torch.set_num_threads(cfg.threads)
     venv = wrap_normalize(make_train_env(cfg, cfg.seed), cfg)
@@ -162,6 +168,10 @@ def resume(
 
     run = RunDir(run_dir)
     cfg = parse_config(run.read_config(), str(run.config_file))
+    if cfg.algo == "apg":
+        from .apg import resume_apg
+
+        return resume_apg(run, cfg, progress_bar)
     run.remove_partial()
     ck = run.latest_checkpoint()
     if ck is None:
