@@ -37,3 +37,17 @@ def test_export_of_a_folder_without_a_run_is_one_line(
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and str(tmp_path) in err
     assert not (tmp_path / "p.pt2").exists()
+
+
+def test_every_subcommand_help_shows_an_example(capsys: pytest.CaptureFixture[str]) -> None:
+    from dhkin_train.cli import _parser
+
+    sub = next(a for a in _parser()._actions if a.dest == "command")
+    commands = list(sub.choices)  # type: ignore[union-attr]
+    assert {"demo", "train", "export", "compare", "sweep", "train-ik", "fk"} <= set(commands)
+    for command in commands:
+        with pytest.raises(SystemExit) as exc:
+            main([command, "--help"])
+        assert exc.value.code == 0
+        out = capsys.readouterr().out
+        assert "example:" in out and f"  dhkin {command}" in out, command

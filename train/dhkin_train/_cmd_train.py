@@ -7,10 +7,26 @@ from typing import Any
 
 __all__ = ["register"]
 
+_TRAIN_EXAMPLE = """example:
+  dhkin train configs/train/planar_reach_ppo.yaml --run-dir runs/planar_ppo
+  dhkin train configs/train/planar_reach_ppo.yaml --set n_timesteps=200000 --set seed=1
+  dhkin train --resume runs/planar_ppo        # from its last complete checkpoint
+"""
+
+_EXPORT_EXAMPLE = """example:
+  dhkin export runs/planar_ppo --out planar_ppo.pt2
+  dhkin export runs/planar_ppo --out planar_ppo_last.pt2 --which last
+"""
+
 
 def register(sub: Any) -> None:
     """Add the ``train`` and ``export`` subcommands to ``sub`` (argparse's subparsers)."""
-    tr = sub.add_parser("train", help="train from a YAML config, or resume a run folder")
+    tr = sub.add_parser(
+        "train",
+        help="train from a YAML config, or resume a run folder",
+        epilog=_TRAIN_EXAMPLE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     tr.add_argument("config", nargs="?", help="the config file (configs/train/*.yaml)")
     tr.add_argument(
         "--set",
@@ -24,7 +40,12 @@ def register(sub: Any) -> None:
     tr.add_argument("--resume", metavar="RUN_DIR", help="continue this run folder")
     tr.add_argument("--no-progress", action="store_true", help="no progress bar")
     tr.set_defaults(handler=_train, parser=tr)
-    ex = sub.add_parser("export", help="write a run's deterministic policy (torch.export)")
+    ex = sub.add_parser(
+        "export",
+        help="write a run's deterministic policy (torch.export)",
+        epilog=_EXPORT_EXAMPLE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     ex.add_argument("run_dir", help="the run folder")
     ex.add_argument("--out", required=True, help="output file (.pt2, or .onnx with onnx)")
     ex.add_argument("--which", choices=("best", "last"), default="best", help="which model")

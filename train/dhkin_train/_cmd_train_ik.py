@@ -11,9 +11,20 @@ ROBOTS = ("planar2r", "planar3r", "puma560", "panda")
 """The robots ``train-ik`` offers."""
 
 
+_EXAMPLE = """example:
+  dhkin train-ik --robot puma560 --time-limit 240 --out runs/ik-puma560
+  dhkin train-ik --robot planar2r --steps 600 --hypotheses 4 --refine 3
+"""
+
+
 def register(sub: Any) -> None:
     """Add the ``train-ik`` subcommand to ``sub`` (argparse's subparsers)."""
-    p = sub.add_parser("train-ik", help="train a learned-IK network through the robot's FK")
+    p = sub.add_parser(
+        "train-ik",
+        help="train a learned-IK network through the robot's FK",
+        epilog=_EXAMPLE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("--robot", required=True, choices=ROBOTS, help="the robot")
     p.add_argument("--steps", type=int, default=2000, help="optimiser steps (default 2000)")
     p.add_argument("--batch", type=int, default=256, help="targets per step (default 256)")
