@@ -9,6 +9,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from controller_episodes import batch_success
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
@@ -16,7 +17,6 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 import dhkin_envs
 from dhkin.errors import InputShapeError, InputValueError
 from dhkin_envs import AnalyticIKController, NumericIKController
-from dhkin_envs._xp import NUMPY
 
 Controller = type[AnalyticIKController] | type[NumericIKController]
 
@@ -37,20 +37,7 @@ def success_rate(env_id: str, cls: Controller, episodes: int, **kwargs: Any) -> 
     test_envs_tasks); observations are rounded to float32 as the env hands them out.
     """
     env = gym.make(env_id, **kwargs)
-    task = env.unwrapped.task
-    ctrl = cls(env)
-    state = task.reset([np.random.default_rng(s) for s in range(episodes)], NUMPY)
-    memory, starts = None, np.ones(episodes, bool)
-    info: dict[str, np.ndarray] = {}
-    for _ in range(env.spec.max_episode_steps):
-        obs = task.observe(state)
-        obs = {k: v.astype(np.float32) for k, v in obs.items()} if isinstance(obs, dict) else obs
-        if not isinstance(obs, dict):
-            obs = obs.astype(np.float32)
-        action, memory = ctrl.predict(obs, memory, starts)
-        starts[:] = False
-        state, _, _, info = task.step(state, action)
-    return float(np.mean(info["is_success"]))
+    return batch_success(env, cls(env), episodes)
 
 
 CASES = [

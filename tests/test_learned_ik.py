@@ -15,11 +15,11 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from controller_episodes import batch_success
 
 import dhkin
 import dhkin_envs  # noqa: F401  (registers the envs)
 from dhkin.errors import InputValueError
-from dhkin_envs._xp import NUMPY
 from dhkin_train.cli import main
 from dhkin_train.config import ConfigError
 from dhkin_train.learned_ik import (
@@ -159,20 +159,7 @@ def success_rate(env_id: str, model: LearnedIK, episodes: int, refine: int = 0, 
     """Final-step success over seeded episodes 0..episodes-1, run as one batch of the task
     (as tests/test_envs_controllers.py runs the IK controllers), float32 observations."""
     env = gym.make(env_id, **kw)
-    task = env.unwrapped.task
-    ctrl = LearnedIKController(env, model, refine=refine)
-    state = task.reset([np.random.default_rng(s) for s in range(episodes)], NUMPY)
-    memory, starts = None, np.ones(episodes, bool)
-    info: dict[str, np.ndarray] = {}
-    for _ in range(env.spec.max_episode_steps):
-        obs = task.observe(state)
-        obs = {k: v.astype(np.float32) for k, v in obs.items()} if isinstance(obs, dict) else obs
-        if not isinstance(obs, dict):
-            obs = obs.astype(np.float32)
-        action, memory = ctrl.predict(obs, memory, starts)
-        starts[:] = False
-        state, _, _, info = task.step(state, action)
-    return float(np.mean(info["is_success"]))
+    return batch_success(env, LearnedIKController(env, model, refine=refine), episodes)
 
 
 @pytest.fixture(scope="module")
