@@ -7,7 +7,7 @@ env_id: dhkin/PumaReach-v0
 n_envs: 256
 vectorization: torch
 normalize: true
-n_timesteps: 3000000
+n_timesteps: 4000000
 seed: 0
 threads: 1
 checkpoint_freq: 250000
@@ -16,7 +16,7 @@ policy: MlpPolicy
 n_steps: 64
 batch_size: 1024
 n_epochs: 10
-gamma: 0.9
+gamma: 0.95
 gae_lambda: 0.95
 learning_rate: {schedule: linear, initial: 1.0e-3, final: 0.0}
 policy_kwargs: {net_arch: [128, 128], log_std_init: -0.5}
