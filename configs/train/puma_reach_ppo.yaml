@@ -1,6 +1,6 @@
 # PPO on dhkin/PumaReach-v0 (position goals, dense reward): 256 copies of the torch vector env
 # (vectorization: torch, through dhkin_envs.sb3.SB3VecEnv), VecNormalize.
-# A short horizon (gamma 0.9) suits the dense distance reward; the learning rate decays to 0 for
+# gamma 0.95 (0.9 learned faster at first but stalled lower); the learning rate decays to 0 for
 # the final precision. Measured result (short of the 95% target): configs/train/RESULTS.md.
 algo: ppo
 env_id: dhkin/PumaReach-v0

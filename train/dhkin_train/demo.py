@@ -49,7 +49,15 @@ class DemoBudget:
     """
 
     planar: tuple[str, ...] = ()
-    grind: tuple[str, ...] = ("n_timesteps=200000", "checkpoint_freq=100000")
+    grind: tuple[str, ...] = (
+        "n_timesteps=200000",
+        "vectorization=torch",  # 64 copies of the batched env: ~4x the config's 8 dummy envs
+        "n_envs=64",
+        "n_steps=64",
+        "batch_size=512",
+        "checkpoint_freq=100000",
+        "evaluation.frequency=100000",
+    )
     episodes: int = 500
     grind_episodes: int = 200
     gif: bool = True
@@ -70,7 +78,8 @@ BUDGETS: dict[str, DemoBudget] = {
         ),
         grind=(
             "n_timesteps=1024",
-            "n_envs=2",
+            "vectorization=torch",
+            "n_envs=4",
             "n_steps=256",
             "batch_size=128",
             "n_epochs=1",
@@ -184,7 +193,10 @@ def run_demo(
         f"  train PlanarReach PPO: {planar_cfg.n_timesteps:,} env steps, "
         f"{planar_cfg.n_envs} copies of the torch batched env"
     )
-    log(f"  train Grind PPO:       {grind_cfg.n_timesteps:,} env steps ({grind_cfg.vectorization})")
+    log(
+        f"  train Grind PPO:       {grind_cfg.n_timesteps:,} env steps, {grind_cfg.n_envs} copies "
+        f"({grind_cfg.vectorization})"
+    )
     log(
         f"  compare:               {b.episodes} PlanarReach episodes x 3 methods, the same with a "
         f"miscalibrated arm x 4, {b.grind_episodes} Grind episodes x 2"
