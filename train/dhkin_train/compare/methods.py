@@ -36,6 +36,8 @@ class Method:
         train_wall_time_s: Its training's wall time, s (None for a controller).
         metrics_csv: The run's ``metrics.csv`` (learning curves), or None.
         model_note: For a controller, the table it models.
+        eval_tolerance: The threshold (m) of the run's periodic evaluation (its learning
+            curve), or None.
     """
 
     spec: MethodSpec
@@ -45,6 +47,7 @@ class Method:
     train_wall_time_s: float | None = None
     metrics_csv: Any = None
     model_note: str = ""
+    eval_tolerance: float | None = None
 
     @property
     def name(self) -> str:
@@ -98,6 +101,7 @@ def build_method(spec: MethodSpec, cfg: CompareConfig) -> Method:
             )
         policy = load_policy(spec.run, spec.which)  # type: ignore[arg-type]
         ck = run.latest_checkpoint()
+        tol = (run.read_config().get("evaluation") or {}).get("tolerance")
         return Method(
             spec,
             policy,
@@ -105,6 +109,7 @@ def build_method(spec: MethodSpec, cfg: CompareConfig) -> Method:
             train_env_steps=None if ck is None else ck.step,
             train_wall_time_s=None if ck is None else float(ck.state["wall_time_s"]),
             metrics_csv=run.metrics_file if run.metrics_file.is_file() else None,
+            eval_tolerance=None if tol is None else float(tol),
         )
     if spec.learned_ik is not None:
         return _learned(spec, cfg, where)

@@ -61,8 +61,10 @@ def plot_all(
         fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
         for m in trained:
             steps, wall, success = _curve(Path(m.metrics_csv))
-            axes[0].plot(steps, success, marker="o", label=m.name)
-            axes[1].plot(wall, success, marker="o", label=m.name)
+            tol = m.eval_tolerance
+            label = m.name if tol is None else f"{m.name} (evaluated within {100 * tol:g} cm)"
+            axes[0].plot(steps, success, marker="o", label=label)
+            axes[1].plot(wall, success, marker="o", label=label)
         for m, r in zip(methods, rows, strict=True):
             if m.kind == "controller":
                 for ax in axes:
@@ -75,7 +77,7 @@ def plot_all(
             ax.set_ylim(-0.02, 1.02)
             ax.grid(alpha=0.3)
         axes[0].legend(fontsize=8)
-        fig.suptitle("learning curves (the run's periodic evaluation)")
+        fig.suptitle("learning curves: each run's periodic evaluation, at its own threshold")
         fig.tight_layout()
         files.append(_save(fig, out / "learning_curves.png"))
         plt.close(fig)
