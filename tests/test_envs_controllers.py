@@ -80,11 +80,11 @@ def test_predict_interface(cls: Controller) -> None:
     ctrl = cls(env)
     obs, _ = env.reset(seed=0)
     action, state = ctrl.predict(obs)
-    assert action.shape == (6,) and action.dtype == np.float32 and state.shape == (1, 18)
+    assert action.shape == (6,) and action.dtype == np.float32 and state.shape == (1, 12)
     assert env.action_space.contains(action)
     batch = np.stack([obs, obs, obs])
     actions, states = ctrl.predict(batch, None, np.ones(3, bool), deterministic=True)
-    assert actions.shape == (3, 6) and states.shape == (3, 18)
+    assert actions.shape == (3, 6) and states.shape == (3, 12)
     np.testing.assert_array_equal(actions, np.stack([action] * 3))
     with pytest.raises(InputShapeError, match="observation"):
         ctrl.predict(obs[:5])

@@ -192,7 +192,7 @@ def test_controller_predict_interface(small_2r: LearnedIK) -> None:
     ctrl = LearnedIKController(env, small_2r)
     obs, _ = env.reset(seed=0)
     action, state = ctrl.predict(obs)
-    assert action.shape == (2,) and action.dtype == np.float32 and state.shape == (1, 6)
+    assert action.shape == (2,) and action.dtype == np.float32 and state.shape == (1, 4)
     assert env.action_space.contains(action)
     with pytest.raises(InputValueError, match="model"):
         LearnedIKController(gym.make("dhkin/PumaReach-v0"), small_2r)

@@ -8,8 +8,8 @@ model and control constants (nominal D-H table, limits, ``dt``). No simulator st
 SB3's signature, batched over a leading axis (a single observation gives a single action), so
 evaluation treats controllers and trained policies alike.
 
-The recurrent ``state`` (B, k) carries the controller's joint estimate, the velocity it
-commanded and (reach controllers, k = 3n) the previous IK target. The joints are read from
+The recurrent ``state`` (B, 2n) of the reach controllers carries the joint velocity of the
+previous step's command (after the limits) and its IK target. The joints are read from
 the observation's cos/sin, which are exact but fold a joint onto (−π, π], unfolded onto the
 turn that the observation's joints scaled to their limits point at (coarse in float32, but
 never off by π): +π and −π, and the PUMA flange's ±266°, are told apart at every step.
@@ -193,23 +193,23 @@ class _ReachController(Controller):
     ) -> tuple[np.ndarray, np.ndarray]:
         """Solve IK for the goal, then step the joints toward the nearest solution.
 
-        The state (B, 3n) holds the joints, the velocity commanded and the IK target of the
-        previous step (which fixes the orientation PUMA position goals keep).
+        The state (B, 2n) holds the joint velocity commanded and the IK target of the previous
+        step (which fixes the orientation PUMA position goals keep).
         """
         n = self.task.n
         q, goal = self.parse(obs)
         memory = np.full_like(q, np.nan)
-        if state is not None and state.shape[1] == 3 * n:
-            memory = np.where(episode_start[:, None], np.nan, state[:, 2 * n :])
+        if state is not None and state.shape[1] == 2 * n:
+            memory = np.where(episode_start[:, None], np.nan, state[:, n:])
         target = self.nearest_turn(self.solve(q, goal, memory), q)
         action = self.toward(q, target)
         cmd = np.clip(action, -1.0, 1.0) * self.qdlim
         if self.task.accel_limit and state is not None:
-            prev_v = np.where(episode_start[:, None], 0.0, state[:, n : 2 * n])
+            prev_v = np.where(episode_start[:, None], 0.0, state[:, :n])
             dv = self.qddlim * self.task.dt
             cmd = np.clip(cmd, prev_v - dv, prev_v + dv)
         expected = np.clip(q + cmd * self.task.dt, self.lower, self.upper) - q
-        return action, np.concatenate([q, expected / self.task.dt, target], -1)
+        return action, np.concatenate([expected / self.task.dt, target], -1)
 
     def solve(self, q: np.ndarray, goal: np.ndarray, memory: np.ndarray) -> np.ndarray:
         """Goal joints (B, n) for goals (B, g) from joints q (B, n).
