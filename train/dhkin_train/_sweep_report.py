@@ -7,8 +7,6 @@ over all its episodes; then the best configuration. Written as ``report.md``, ``
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -16,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from ._episodes import wilson_interval
-from .run import atomic_write_text
+from .run import atomic_write_csv, atomic_write_text
 
 __all__ = [
     "ConfigSummary",
@@ -171,15 +169,6 @@ def _values(values: Mapping[str, Any]) -> str:
     return ", ".join(f"{k}={v}" for k, v in values.items()) or "(base config)"
 
 
-def _csv(rows: list[dict[str, Any]]) -> str:
-    buf = io.StringIO()
-    if rows:
-        writer = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
-        writer.writeheader()
-        writer.writerows(rows)
-    return buf.getvalue()
-
-
 def table(summaries: Sequence[ConfigSummary]) -> str:
     """The per-configuration results as a Markdown table (what the command prints)."""
     best = best_summary(summaries)
@@ -240,8 +229,8 @@ def write_report(
                 "best": best is not None and s.config_id == best.config_id,
             }
         )
-    atomic_write_text(out / "results.csv", _csv(rows))
-    atomic_write_text(out / "trials.csv", _csv([dict(t) for t in trials]))
+    atomic_write_csv(out / "results.csv", rows)
+    atomic_write_csv(out / "trials.csv", [dict(t) for t in trials])
 
     md = [f"# Sweep {header.get('name', '')}", ""]
     md += [f"- {k}: {v}" for k, v in header.items() if k != "name"]

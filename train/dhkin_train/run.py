@@ -38,7 +38,7 @@ import shutil
 import signal
 import sys
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
@@ -52,6 +52,7 @@ __all__ = [
     "CRASH_ENV",
     "Checkpoint",
     "RunDir",
+    "atomic_write_csv",
     "atomic_write_text",
 ]
 
@@ -70,6 +71,21 @@ def atomic_write_text(path: Path, text: str) -> None:
         fh.flush()
         os.fsync(fh.fileno())
     os.replace(tmp, path)
+
+
+def atomic_write_csv(path: Path, rows: Sequence[Mapping[str, Any]]) -> None:
+    """Write dict rows as CSV atomically (:func:`atomic_write_text`).
+
+    The header is every key of the rows in first-seen order; a row's missing cells are empty.
+    """
+    keys: list[str] = []
+    for row in rows:
+        keys += [k for k in row if k not in keys]
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=keys, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    atomic_write_text(path, buf.getvalue())
 
 
 def _fsync_dir(path: Path) -> None:

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..config import ConfigError, _read_yaml, apply_overrides
+from ..config import ConfigError, _is_int, _read_yaml, apply_overrides
 
 __all__ = [
     "COMPARE_SEED",
@@ -132,7 +132,7 @@ class CompareConfig:
 
 
 def _int(v: Any, lo: int) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool) and v >= lo
+    return _is_int(v) and v >= lo
 
 
 def _method(name: Any, raw: Any, src: str) -> MethodSpec:

@@ -6,14 +6,12 @@ precise, the fastest to succeed and the cheapest per action, never a hand-writte
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from ..run import atomic_write_text
+from ..run import atomic_write_csv, atomic_write_text
 
 __all__ = ["results_rows", "table_markdown", "write_report", "write_results_csv"]
 
@@ -180,15 +178,7 @@ def results_rows(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
 
 def write_results_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
     """``results.csv``: :func:`results_rows`, written atomically."""
-    flat = results_rows(rows)
-    keys: list[str] = []
-    for f in flat:
-        keys += [k for k in f if k not in keys]
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=keys)
-    writer.writeheader()
-    writer.writerows(flat)
-    atomic_write_text(path, buf.getvalue())
+    atomic_write_csv(path, results_rows(rows))
 
 
 def write_report(

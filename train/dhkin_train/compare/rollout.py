@@ -53,12 +53,6 @@ class Episodes:
     batch: int = 0
 
 
-def _np(x: Any) -> np.ndarray:
-    if isinstance(x, torch.Tensor):
-        return x.detach().cpu().numpy()
-    return np.asarray(x)
-
-
 def run_method(
     predictor: Any, env_id: str, env_kwargs: dict[str, Any], episodes: int, seed: int
 ) -> Episodes:
@@ -99,17 +93,17 @@ def run_method(
             calls += 1
             obs, reward, term, trunc, info = envs.step(np.asarray(actions))
             live = ~done
-            returns[live] += _np(reward)[live]
+            returns[live] += np.asarray(reward)[live]
             lengths[live] += 1
-            ok = _np(info["is_success"]).astype(bool)
+            ok = np.asarray(info["is_success"]).astype(bool)
             new_first = live & ok & np.isnan(first)
             first[new_first] = lengths[new_first]
-            ended = live & (_np(term) | _np(trunc))
+            ended = live & (np.asarray(term) | np.asarray(trunc))
             success[ended] = ok[ended]
             for key in EPISODE_KEYS:
                 if key in info:
                     col = final.setdefault(key, np.full(E, np.nan))
-                    col[ended] = _np(info[key]).astype(np.float64)[ended]
+                    col[ended] = np.asarray(info[key]).astype(np.float64)[ended]
             done |= ended
             starts = ended
     finally:
